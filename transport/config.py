@@ -38,6 +38,8 @@ class Material:
     rolling_model : {"off", "cdt", "epsd2"}
         Constant directional torque, or the elastic–plastic spring–dashpot of
         LIGGGHTS (``rolling_model_epsd2.h``).
+    cohesion_energy_density : float [J/m³], >= 0
+        Simplified-JKR cohesion (LIGGGHTS ``cohesion sjkr``); 0 = none.
     """
 
     density: float
@@ -47,6 +49,7 @@ class Material:
     friction: float = 0.5
     rolling_friction: float = 0.0
     rolling_model: str = "off"
+    cohesion_energy_density: float = 0.0
 
     def __post_init__(self):
         if not (_finite("density", self.density) > 0):
@@ -61,6 +64,8 @@ class Material:
             raise ValueError(f"friction = {self.friction!r} must be >= 0")
         if not (_finite("rolling_friction", self.rolling_friction) >= 0):
             raise ValueError(f"rolling_friction = {self.rolling_friction!r} must be >= 0")
+        if not (_finite("cohesion_energy_density", self.cohesion_energy_density) >= 0):
+            raise ValueError(f"cohesion_energy_density = {self.cohesion_energy_density!r} must be >= 0 [J/m³]")
         if self.rolling_model not in ROLLING_MODELS:
             raise ValueError(f"rolling_model = {self.rolling_model!r} must be one of {ROLLING_MODELS}")
 

@@ -31,7 +31,7 @@ def test_cell_list_equals_brute_force(seed):
     dims = np.maximum(1, np.ceil((pos.max(axis=0) + 1e-12 - lo) / cell).astype(np.int64))
     order, cid = K.cell_order(pos, lo, cell, dims)
     p, r = pos[order], radius[order]
-    start, nbr, rstart, rslot = K.build_half_list(p, r, skin, lo, cell, dims, cid)
+    start, nbr, rstart, rslot = K.build_half_list(p, r, skin, lo, cell, dims, cid, np.full(n, -1, np.int64), np.zeros(3))
     fast = {tuple(sorted((int(order[i]), int(order[j])))) for i in range(n) for j in nbr[start[i]:start[i + 1]]}
     assert fast == brute_force_pairs(pos, radius, skin)
     # the reverse index lists every slot exactly once, under its second grain

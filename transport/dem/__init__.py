@@ -1,5 +1,9 @@
-"""Soft-sphere DEM: Hertz–Mindlin contacts, planar walls, velocity Verlet (numba kernels)."""
+"""Soft-sphere DEM: Hertz–Mindlin contacts, spheres and rigid clumps, planar and triangle-mesh walls."""
 
-from .engine import DEM, BlowUpError, PlaneWalls, RunStats, box_walls
+from .clumps import Clumps, ClumpTemplate, builtin_template, clump_template
+from .engine import DEM, BlowUpError, Ledger, RunStats
+from .meshwalls import TriangleWalls
+from .walls import PeriodicBox, PlaneWalls, ServoWall, box_walls
 
-__all__ = ["DEM", "BlowUpError", "PlaneWalls", "RunStats", "box_walls"]
+__all__ = ["DEM", "BlowUpError", "Ledger", "RunStats", "PlaneWalls", "box_walls", "ServoWall", "PeriodicBox",
+           "TriangleWalls", "Clumps", "ClumpTemplate", "builtin_template", "clump_template"]

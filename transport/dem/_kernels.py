@@ -16,7 +16,7 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from .contact import hertz_mindlin
+from .contact import hertz_mindlin, sjkr_cohesion
 
 # The step alternates between several short parallel regions: OpenMP wakes its threads in a few
 # microseconds, TBB took ~170 us per region here (measured: 20x slower small systems). Prefer
@@ -45,31 +45,57 @@ def cell_order(pos, lo, cell, dims):
 
 
 @njit(cache=True, inline="always")
-def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, k0):
-    """Neighbours j > i of particle i within ``r_i + r_j + skin``; writes them from ``out[k0]`` if ``k0 >= 0``."""
+def _wrap_cell(x, n, periodic):
+    """Cell index ``x`` on an axis of ``n`` cells: wrapped if periodic, else -1 outside."""
+    if x >= 0 and x < n:
+        return x
+    if periodic:
+        return x % n
+    return -1
+
+
+@njit(cache=True, inline="always")
+def min_image(d, length):
+    """The periodic image of a separation ``d`` on an axis of period ``length`` (0: not periodic)."""
+    if length > 0.0:
+        return d - length * math.floor(d / length + 0.5)
+    return d
+
+
+@njit(cache=True, inline="always")
+def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, k0, body, period):
+    """Neighbours j > i of particle i within ``r_i + r_j + skin``; writes them from ``out[k0]`` if ``k0 >= 0``.
+
+    Spheres of the same clump (``body[i] == body[j] >= 0``) are not neighbours. Axes with
+    ``period > 0`` wrap (minimum image; at least 3 cells on them, so no cell is seen twice).
+    """
     c = cid_sorted[i]
     cz = c // (nx * ny)
     cy = (c // nx) % ny
     cx = c % nx
     xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
+    bi = body[i]
+    lx, ly, lz = period[0], period[1], period[2]
     k = 0
     for dz in range(-1, 2):
-        z = cz + dz
-        if z < 0 or z >= nz:
+        z = _wrap_cell(cz + dz, nz, lz > 0.0)
+        if z < 0:
             continue
         for dy in range(-1, 2):
-            y = cy + dy
-            if y < 0 or y >= ny:
+            y = _wrap_cell(cy + dy, ny, ly > 0.0)
+            if y < 0:
                 continue
             for dx in range(-1, 2):
-                x = cx + dx
-                if x < 0 or x >= nx:
+                x = _wrap_cell(cx + dx, nx, lx > 0.0)
+                if x < 0:
                     continue
                 cc = x + nx * (y + ny * z)
                 for j in range(max(cstart[cc], i + 1), cstart[cc + 1]):
-                    ddx = pos[j, 0] - xi
-                    ddy = pos[j, 1] - yi
-                    ddz = pos[j, 2] - zi
+                    if bi >= 0 and body[j] == bi:
+                        continue
+                    ddx = min_image(pos[j, 0] - xi, lx)
+                    ddy = min_image(pos[j, 1] - yi, ly)
+                    ddz = min_image(pos[j, 2] - zi, lz)
                     cut = ri + radius[j] + skin
                     if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
                         if k0 >= 0:
@@ -79,12 +105,13 @@ def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, 
 
 
 @njit(cache=True, parallel=True)
-def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted):
+def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted, body, period):
     """Half neighbour list (j > i) of particles already sorted by cell.
 
     Returns ``start`` (n + 1), ``nbr`` (pairs, increasing j per particle), and the
     reverse index ``rstart`` (n + 1), ``rslot`` (pair slots where each particle is
-    j). Pairs are kept when ``|x_i - x_j| < r_i + r_j + skin``. Counting and
+    j). Pairs are kept when ``|x_i - x_j| < r_i + r_j + skin`` (minimum image on the
+    axes where ``period > 0``), except spheres of one clump. Counting and
     filling run in parallel over particles, each writing only its own row.
     """
     n = pos.shape[0]
@@ -98,13 +125,13 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted):
     dummy = np.empty(0, np.int64)
     counts = np.empty(n, np.int64)
     for i in prange(n):
-        counts[i] = _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, dummy, -1)
+        counts[i] = _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, dummy, -1, body, period)
     start = np.zeros(n + 1, np.int64)
     for i in range(n):
         start[i + 1] = start[i] + counts[i]
     nbr = np.empty(start[n], np.int64)
     for i in prange(n):
-        _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, nbr, start[i])
+        _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, nbr, start[i], body, period)
         # insertion sort of the short row, in place (no allocation per particle)
         for a in range(start[i] + 1, start[i + 1]):
             v = nbr[a]
@@ -113,6 +140,15 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted):
                 nbr[b + 1] = nbr[b]
                 b -= 1
             nbr[b + 1] = v
+    rstart, rslot = reverse_index(start, nbr)
+    return start, nbr, rstart, rslot
+
+
+@njit(cache=True)
+def reverse_index(start, nbr):
+    """For each particle j, the pair slots where it is the second grain: ``rslot[rstart[j]:rstart[j + 1]]``
+    (in increasing first grain)."""
+    n = start.size - 1
     rcount = np.zeros(n + 1, np.int64)
     for k in range(nbr.size):
         rcount[nbr[k] + 1] += 1
@@ -126,7 +162,7 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted):
             j = nbr[k]
             rslot[rfill[j]] = k
             rfill[j] += 1
-    return start, nbr, rstart, rslot
+    return rstart, rslot
 
 
 @njit(cache=True)
@@ -157,12 +193,18 @@ def carry_history(old_index, old_pid, old_start, old_nbr, old_hist, pid, start, 
     row grain relative to the other, so it changes sign when the new row grain
     is the other one. Parallel over new rows; every row writes only its slots.
     ``touch[k]`` is set where a history was carried (the pair was touching).
+    Grains new since the old list (``old_index = -1``) start without history.
     """
     n = start.size - 1
     for i in prange(n):
         oi = old_index[pid[i]]
         for k in range(start[i], start[i + 1]):
             oj = old_index[pid[nbr[k]]]
+            if oi < 0 or oj < 0:
+                for c in range(hist.shape[1]):
+                    hist[k, c] = 0.0
+                touch[k] = 0
+                continue
             row = min(oi, oj)
             other = max(oi, oj)
             sign = 1.0 if old_pid[row] == pid[i] else -1.0
@@ -181,9 +223,11 @@ def carry_history(old_index, old_pid, old_start, old_nbr, old_hist, pid, start, 
 
 
 @njit(cache=True, parallel=True)
-def kick(vel, omega, force, torque, mass, inertia, dt, half):
-    """``v += half dt F/m``, ``w += half dt T/I`` from the stored force and torque."""
+def kick(vel, omega, force, torque, mass, inertia, body, dt, half):
+    """``v += half dt F/m``, ``w += half dt T/I`` from the stored force and torque (free spheres only)."""
     for i in prange(vel.shape[0]):
+        if body[i] >= 0:
+            continue
         for c in range(3):
             vel[i, c] += half * dt * force[i, c] / mass[i]
             omega[i, c] += half * dt * torque[i, c] / inertia[i]
@@ -257,25 +301,28 @@ def _rolling(wx, wy, wz, nx_, ny_, nz_, hist, k, h0, model, mu_r, r_eff, k_n, de
 
 @njit(cache=True, parallel=True)
 def pair_forces(pos, vel, omega, radius, mass, start, nbr, hist, touch, gstart, jslot, slot_f, slot_t, slot_on,
-                y_star, g_star, beta, mu, mu_r, roll_model, dt):
+                y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period, dt):
     """Forces of every listed pair, written to the two gather slots of the pair.
 
     ``hist[k] = (shear xyz, rolling torque xyz)`` is updated in place and zeroed
     when the pair separates; ``touch[k]`` says whether pair k touches.
     ``slot_f``, ``slot_t`` (2 n_pairs, 3) receive force and torque on i (slot
     ``gstart[i] + k - start[i]``) and on j (slot ``jslot[k]``); ``slot_on``
-    marks live slots. Returns the number of touching pairs.
+    marks live slots. ``k_coh`` [J/m³] adds SJKR cohesion (0: off); ``period`` [m]
+    (3,) gives the minimum image on periodic axes (0: not periodic).
+    Returns the number of touching pairs.
     """
     n = pos.shape[0]
     touching = 0
+    lx, ly, lz = period[0], period[1], period[2]
     for i in prange(n):
         for k in range(start[i], start[i + 1]):
             j = nbr[k]
             si = gstart[i] + k - start[i]
             sj = jslot[k]
-            dx = pos[i, 0] - pos[j, 0]
-            dy = pos[i, 1] - pos[j, 1]
-            dz = pos[i, 2] - pos[j, 2]
+            dx = min_image(pos[i, 0] - pos[j, 0], lx)
+            dy = min_image(pos[i, 1] - pos[j, 1], ly)
+            dz = min_image(pos[i, 2] - pos[j, 2], lz)
             dist2 = dx * dx + dy * dy + dz * dz
             rsum = radius[i] + radius[j]
             if dist2 >= rsum * rsum:
@@ -313,6 +360,8 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, hist, touch, gstart, 
             k_n, s_t, gamma_n, gamma_t = hertz_mindlin(delta, r_eff, m_eff, y_star, g_star, beta)
             fn = k_n * delta - gamma_n * vn
             fn_abs = abs(fn)
+            if k_coh > 0.0:
+                fn -= sjkr_cohesion(dist, radius[i], radius[j], k_coh)
             ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, hist, k, 0, s_t, gamma_t, mu, fn_abs, dt)
             fx = fn * nx_ + ftx
             fy = fn * ny_ + fty
@@ -344,9 +393,10 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, hist, touch, gstart, 
 
 
 @njit(cache=True, inline="always")
-def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, whist, wtouch,
-                y_star, g_star, beta, mu, mu_r, roll_model, dt):
-    """Contact of sphere i with plane wall w (normal into the domain): (touching, F xyz, T xyz)."""
+def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, wall_v, whist, wtouch,
+                y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """Contact of sphere i with plane wall w (normal into the domain, velocity ``wall_v[w]``):
+    (touching, F xyz, T xyz)."""
     nx_, ny_, nz_ = wall_n[w, 0], wall_n[w, 1], wall_n[w, 2]
     d = (pos[i, 0] - wall_p[w, 0]) * nx_ + (pos[i, 1] - wall_p[w, 1]) * ny_ + (pos[i, 2] - wall_p[w, 2]) * nz_
     delta = radius[i] - d
@@ -360,14 +410,19 @@ def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, whist, wtou
     r_eff = radius[i]
     m_eff = mass[i]
     ci = radius[i] - 0.5 * delta
-    vn = vel[i, 0] * nx_ + vel[i, 1] * ny_ + vel[i, 2] * nz_
+    ux = vel[i, 0] - wall_v[w, 0]
+    uy = vel[i, 1] - wall_v[w, 1]
+    uz = vel[i, 2] - wall_v[w, 2]
+    vn = ux * nx_ + uy * ny_ + uz * nz_
     wrx, wry, wrz = ci * omega[i, 0], ci * omega[i, 1], ci * omega[i, 2]
-    vtx = vel[i, 0] - vn * nx_ - (wry * nz_ - wrz * ny_)
-    vty = vel[i, 1] - vn * ny_ - (wrz * nx_ - wrx * nz_)
-    vtz = vel[i, 2] - vn * nz_ - (wrx * ny_ - wry * nx_)
+    vtx = ux - vn * nx_ - (wry * nz_ - wrz * ny_)
+    vty = uy - vn * ny_ - (wrz * nx_ - wrx * nz_)
+    vtz = uz - vn * nz_ - (wrx * ny_ - wry * nx_)
     k_n, s_t, gamma_n, gamma_t = hertz_mindlin(delta, r_eff, m_eff, y_star, g_star, beta)
     fn = k_n * delta - gamma_n * vn
     fn_abs = abs(fn)
+    if k_coh > 0.0:
+        fn -= sjkr_cohesion(d, radius[i], 0.0, k_coh)
     h = whist[i]
     ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, h, w, 0, s_t, gamma_t, mu, fn_abs, dt)
     tx = -ci * (ny_ * ftz - nz_ * fty)
@@ -383,29 +438,35 @@ def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, whist, wtou
 
 
 @njit(cache=True, parallel=True)
-def gather_and_kick(pos, vel, omega, radius, mass, inertia, gstart, slot_f, slot_t, slot_on,
-                    wall_p, wall_n, wnear, whist, wtouch, force, torque, gravity,
-                    y_star, g_star, beta, mu, mu_r, roll_model, dt, half, ref, skin):
-    """Sum pair slots and walls into force/torque, then ``v += half dt F/m``, ``w += half dt T/I``.
+def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, gstart, slot_f, slot_t, slot_on,
+                    wall_p, wall_n, wall_v, wnear, whist, wtouch, fadd, tadd, force, torque, gravity,
+                    y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref, skin):
+    """Sum pair slots, walls and ``fadd``/``tadd`` (external and mesh-wall forces) into
+    force/torque, then ``v += half dt F/m``, ``w += half dt T/I``.
+
+    Spheres of clumps (``body[i] >= 0``) get no gravity and no kick here: the clump
+    integrator sums them. ``servo`` is a wall index (or -1) whose normal load from the
+    grains is returned.
 
     With ``half = 1`` (the second half kick of this step fused with the first of the next)
     the next drift ``x += dt v`` follows in the same pass (one parallel region less per step).
     ``wnear[i]`` is a bit mask of the walls grain i may reach before the next
     rebuild (set at the rebuild); only those are tested.
-    Returns (wall contacts, grains that moved more than skin/2 since ``ref``).
+    Returns (wall contacts, grains that moved more than skin/2 since ``ref``, servo load [N]).
     """
     n = pos.shape[0]
     n_walls = wall_p.shape[0]
     wall_touch = 0
     far = 0
+    servo_load = 0.0
     lim = 0.25 * skin * skin
     for i in prange(n):
-        fx = 0.0
-        fy = 0.0
-        fz = 0.0
-        tx = 0.0
-        ty = 0.0
-        tz = 0.0
+        fx = fadd[i, 0]
+        fy = fadd[i, 1]
+        fz = fadd[i, 2]
+        tx = tadd[i, 0]
+        ty = tadd[i, 1]
+        tz = tadd[i, 2]
         for q in range(gstart[i], gstart[i + 1]):
             if not slot_on[q]:
                 continue
@@ -420,9 +481,11 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, gstart, slot_f, slot
             if not (near >> w) & 1:
                 continue
             hit, wfx, wfy, wfz, wtx, wty, wtz = _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n,
-                                                            whist, wtouch, y_star, g_star, beta, mu, mu_r,
-                                                            roll_model, dt)
+                                                            wall_v, whist, wtouch, y_star, g_star, beta, mu,
+                                                            mu_r, roll_model, k_coh, dt)
             wall_touch += hit
+            if w == servo:
+                servo_load += wfx * wall_n[w, 0] + wfy * wall_n[w, 1] + wfz * wall_n[w, 2]
             fx += wfx
             fy += wfy
             fz += wfz
@@ -430,6 +493,14 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, gstart, slot_f, slot
             ty += wty
             tz += wtz
         m = mass[i]
+        if body[i] >= 0:  # a clump's sphere: the clump integrator takes it from here
+            force[i, 0] = fx
+            force[i, 1] = fy
+            force[i, 2] = fz
+            torque[i, 0] = tx
+            torque[i, 1] = ty
+            torque[i, 2] = tz
+            continue
         fx += m * gravity[0]
         fy += m * gravity[1]
         fz += m * gravity[2]
@@ -449,7 +520,7 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, gstart, slot_f, slot
         omega[i, 2] += b * tz
         if half == 1.0:
             far += _drift_one(i, pos, vel, dt, ref, lim)
-    return wall_touch, far
+    return wall_touch, far, servo_load
 
 
 @njit(cache=True, inline="always")
@@ -464,11 +535,13 @@ def _drift_one(i, pos, vel, dt, ref, lim):
 
 
 @njit(cache=True, parallel=True)
-def drift(pos, vel, dt, ref, skin):
-    """``x += dt v``; returns True when some particle moved more than skin/2 since ``ref``."""
+def drift(pos, vel, body, dt, ref, skin):
+    """``x += dt v`` (free spheres); returns True when some particle moved more than skin/2 since ``ref``."""
     n = pos.shape[0]
     lim = 0.25 * skin * skin
     far = 0
     for i in prange(n):
+        if body[i] >= 0:
+            continue
         far += _drift_one(i, pos, vel, dt, ref, lim)
     return far > 0

@@ -21,7 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ClumpTemplate", "clump_template", "builtin_template", "BUILTIN_SPHERICITY", "dumbbell_spacing"]
+__all__ = ["ClumpTemplate", "clump_template", "builtin_template", "BUILTIN_SPHERICITY", "dumbbell_spacing", "Clumps",
+           "quaternion_from_matrix", "matrix_from_quaternion"]
 
 BUILTIN_SPHERICITY = {"S1": 0.92, "S2": 0.78, "S3": 1.0}
 
@@ -171,3 +172,88 @@ def builtin_template(name: str, equivalent_diameter: float, *, resolution: int =
     else:
         t = clump_template(S2_RING_RADIUS_RATIO * _ring(12), np.ones(12), resolution=resolution)
     return t.scaled_to_volume(np.pi * equivalent_diameter**3 / 6.0)
+
+
+def matrix_from_quaternion(q) -> np.ndarray:
+    """Rotation matrix of a unit quaternion ``(w, x, y, z)``."""
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
+
+
+def quaternion_from_matrix(m) -> np.ndarray:
+    """Unit quaternion ``(w, x, y, z)`` (w >= 0) of a proper rotation matrix (Shepperd's method)."""
+    m = np.asarray(m, float)
+    tr = np.trace(m)
+    k = int(np.argmax([tr, m[0, 0], m[1, 1], m[2, 2]]))
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q = [0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s]
+    elif k == 1:
+        s = 2.0 * np.sqrt(1.0 + m[0, 0] - m[1, 1] - m[2, 2])
+        q = [(m[2, 1] - m[1, 2]) / s, 0.25 * s, (m[0, 1] + m[1, 0]) / s, (m[0, 2] + m[2, 0]) / s]
+    elif k == 2:
+        s = 2.0 * np.sqrt(1.0 - m[0, 0] + m[1, 1] - m[2, 2])
+        q = [(m[0, 2] - m[2, 0]) / s, (m[0, 1] + m[1, 0]) / s, 0.25 * s, (m[1, 2] + m[2, 1]) / s]
+    else:
+        s = 2.0 * np.sqrt(1.0 - m[0, 0] - m[1, 1] + m[2, 2])
+        q = [(m[1, 0] - m[0, 1]) / s, (m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s]
+    q = np.asarray(q)
+    q /= np.linalg.norm(q)
+    return q if q[0] >= 0 else -q
+
+
+@dataclass(frozen=True)
+class Clumps:
+    """Rigid multi-sphere grains to put in a DEM.
+
+    templates : sequence of ClumpTemplate
+    kind : (m,) int, template index of each clump
+    position : (m, 3) [m], centres of mass
+    orientation : (m, 4) unit quaternions (w, x, y, z) turning each template's frame
+        (the frame its ``centres`` are given in) into space; default identity
+    velocity, omega : (m, 3) [m/s], [rad/s]; default zero
+    """
+
+    templates: tuple
+    kind: np.ndarray
+    position: np.ndarray
+    orientation: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+    omega: np.ndarray | None = None
+
+    def __post_init__(self):
+        templates = tuple(self.templates)
+        if not templates or not all(isinstance(t, ClumpTemplate) for t in templates):
+            raise TypeError("templates must be a non-empty sequence of ClumpTemplate")
+        pos = np.ascontiguousarray(self.position, np.float64).reshape(-1, 3)
+        m = pos.shape[0]
+        kind = np.ascontiguousarray(self.kind, np.int64).reshape(-1)
+        if kind.shape != (m,):
+            raise ValueError(f"kind has {kind.size} entries for {m} clumps")
+        if m and (kind.min() < 0 or kind.max() >= len(templates)):
+            raise ValueError(f"kind must lie in [0, {len(templates) - 1}], got [{kind.min()}, {kind.max()}]")
+        q = np.tile([1.0, 0, 0, 0], (m, 1)) if self.orientation is None else np.array(self.orientation, float)
+        q = q.reshape(m, 4)
+        norm = np.linalg.norm(q, axis=1)
+        if np.any(norm == 0):
+            raise ValueError("an orientation quaternion is zero")
+        vel = np.zeros((m, 3)) if self.velocity is None else np.array(self.velocity, float).reshape(m, 3)
+        om = np.zeros((m, 3)) if self.omega is None else np.array(self.omega, float).reshape(m, 3)
+        for name, a in (("position", pos), ("orientation", q), ("velocity", vel), ("omega", om)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"clump {name} contains NaN or infinite values")
+        object.__setattr__(self, "templates", templates)
+        object.__setattr__(self, "kind", kind)
+        object.__setattr__(self, "position", pos)
+        object.__setattr__(self, "orientation", q / norm[:, None])
+        object.__setattr__(self, "velocity", vel)
+        object.__setattr__(self, "omega", om)
+
+    def __len__(self) -> int:
+        return int(self.position.shape[0])
+
+    @classmethod
+    def empty(cls, templates) -> "Clumps":
+        return cls(templates, np.zeros(0, np.int64), np.zeros((0, 3)))

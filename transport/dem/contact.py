@@ -21,7 +21,8 @@ import math
 
 from numba import njit
 
-__all__ = ["hertz_mindlin", "hertz_normal", "damping_coefficient", "hertz_contact_time", "SQRT_5_6"]
+__all__ = ["hertz_mindlin", "hertz_normal", "damping_coefficient", "hertz_contact_time", "sjkr_cohesion",
+           "SQRT_5_6"]
 
 SQRT_5_6 = math.sqrt(5.0 / 6.0)
 
@@ -45,6 +46,23 @@ def hertz_mindlin(delta: float, r_eff: float, m_eff: float, y_star: float, g_sta
     k_n = 4.0 / 3.0 * y_star * sq
     s_t = 8.0 * g_star * sq
     return k_n, s_t, damping_coefficient(beta, s_n, m_eff), damping_coefficient(beta, s_t, m_eff)
+
+
+@njit(cache=True, inline="always")
+def sjkr_cohesion(dist: float, r_i: float, r_j: float, k_coh: float) -> float:
+    """Simplified-JKR cohesive pull ``k_coh A`` [N] (subtract it from the normal force).
+
+    ``A`` is the area of the overlap circle of two spheres at centre distance ``dist``,
+    ``A = -pi/4 (d - r_i - r_j)(d + r_i - r_j)(d - r_i + r_j)(d + r_i + r_j) / d²``, or of a
+    sphere at distance ``dist`` from a plane (``r_j = 0``), ``A = pi (r_i² - d²)``;
+    ``k_coh`` is the cohesion energy density [J/m³] (LIGGGHTS 3.8 ``cohesion_model_sjkr.h``).
+    """
+    if r_j == 0.0:
+        area = math.pi * (r_i * r_i - dist * dist)
+    else:
+        area = -math.pi / 4.0 * ((dist - r_i - r_j) * (dist + r_i - r_j) * (dist - r_i + r_j)
+                                 * (dist + r_i + r_j)) / (dist * dist)
+    return k_coh * area
 
 
 @njit(cache=True)

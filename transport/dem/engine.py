@@ -1,76 +1,53 @@
-"""The DEM system: particles, planar walls, one material; the step loop.
+"""The DEM system: spheres and rigid clumps, planar and triangle-mesh walls, one material; the step loop.
 
-Step order (velocity Verlet, as LIGGGHTS' ``fix nve/sphere``)::
+Step order (velocity Verlet, as LIGGGHTS' ``fix nve/sphere`` and ``fix multisphere``)::
 
     v += dt/2 F/m ; w += dt/2 T/I          (first half kick, from the last forces)
-    x += dt v                               (drift; displacement since the last list checked)
-    if some grain moved > skin/2: sort grains by cell, rebuild the half list,
-                                  carry contact history through the old list
+    clumps: v += dt/2 F/M ; L += dt/2 T      (sums of their spheres' forces, gravity, external)
+    x += dt v ; clumps: x += dt v, q rotated with L     (drift; spheres of a clump follow it)
+    planar walls: x += dt v                 (moving and servo walls)
+    if a grain moved > skin/2 (or a wall did): sort grains by cell, rebuild the half list,
+                                  carry contact history through the old list, re-list near walls
     pair forces -> per-pair slots            (parallel, one writer per slot)
-    gather slots + walls + gravity -> F, T   (parallel, one writer per grain)
-    v += dt/2 F/m ; w += dt/2 T/I           (second half kick)
+    mesh-wall forces -> per-grain rows       (parallel over grains, if there is a mesh)
+    gather slots + planar walls + mesh + external + gravity -> F, T  (parallel, one writer per grain)
+    v += dt/2 F/m ; w += dt/2 T/I ; clumps likewise   (second half kick)
+    servo walls: velocity from the load they carry
 
 The two half kicks of consecutive steps and the next drift are fused into the
-gather pass inside :meth:`DEM.run` (two parallel regions per step); the
-velocities are synchronised (whole-step) when ``run`` returns.
+gather pass inside :meth:`DEM.run` (two parallel regions per step for spheres);
+the velocities are synchronised (whole-step) when ``run`` returns, so grains
+may be inserted or removed, and a checkpoint written, between runs.
 """
 
 from __future__ import annotations
 
+import io
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..config import Material, rayleigh_time, stability_limit
+from ..io.atomic import write_atomic
+from . import _clump_kernels as CK
 from . import _kernels as K
+from . import _mesh_kernels as MK
+from .clumps import Clumps, matrix_from_quaternion, quaternion_from_matrix
+from .meshwalls import TriangleWalls
+from .walls import PeriodicBox, PlaneWalls, ServoWall, box_walls
 
 __all__ = ["PlaneWalls", "DEM", "box_walls", "RunStats", "BlowUpError", "MAX_OVERLAP_FRACTION"]
 
 MAX_OVERLAP_FRACTION = 0.05
 """A pair or wall overlap above this fraction of a diameter stops the run (contacts too soft or dt too large)."""
 
+CHECKPOINT_VERSION = 1
+
 
 class BlowUpError(FloatingPointError):
     """The state went bad (NaN, a deep overlap, a grain outside the walls); the message says where."""
-
-
-@dataclass(frozen=True)
-class PlaneWalls:
-    """Planar walls: a point on each and the unit normal pointing into the domain.
-
-    ``points``, ``normals`` : (n_walls, 3) float64 [m], [-].
-    """
-
-    points: np.ndarray
-    normals: np.ndarray
-
-    def __post_init__(self):
-        p = np.ascontiguousarray(self.points, dtype=np.float64).reshape(-1, 3)
-        n = np.ascontiguousarray(self.normals, dtype=np.float64).reshape(-1, 3)
-        if p.shape != n.shape:
-            raise ValueError(f"wall points {p.shape} and normals {n.shape} must have the same shape")
-        norm = np.linalg.norm(n, axis=1)
-        if np.any(norm == 0):
-            raise ValueError("a wall normal is zero")
-        object.__setattr__(self, "points", p)
-        object.__setattr__(self, "normals", n / norm[:, None])
-
-
-def box_walls(lo, hi) -> PlaneWalls:
-    """The six faces of the box ``[lo, hi]`` as walls facing inwards."""
-    lo = np.asarray(lo, float)
-    hi = np.asarray(hi, float)
-    if np.any(hi <= lo):
-        raise ValueError(f"box hi {hi} must exceed lo {lo} on every axis")
-    pts, nrm = [], []
-    for a in range(3):
-        e = np.zeros(3)
-        e[a] = 1.0
-        pts += [lo.copy(), hi.copy()]
-        nrm += [e, -e]
-    return PlaneWalls(np.array(pts), np.array(nrm))
 
 
 @dataclass
@@ -83,47 +60,99 @@ class RunStats:
     rebuilds: int = 0
     pair_contacts: int = 0
     wall_contacts: int = 0
+    mesh_contacts: int = 0
 
     @property
     def particle_steps_per_s(self) -> float:
         return self.n * self.steps / self.loop_seconds if self.loop_seconds > 0 else 0.0
 
 
+@dataclass
+class Ledger:
+    """Grains (a clump counts once) inserted and removed; ``inserted == present + removed`` always."""
+
+    inserted: int = 0
+    removed: dict = field(default_factory=dict)
+
+    @property
+    def n_removed(self) -> int:
+        return int(sum(self.removed.values()))
+
+
+# per-sphere arrays, permuted together at every rebuild (storage order = cell order)
+_SPHERE_ARRAYS = ("pos", "vel", "omega", "radius", "mass", "inertia", "pid", "body", "force", "torque", "whist",
+                  "wtouch", "fext", "text", "mkey", "mhist", "mnorm")
+# clump arrays (clump order, not permuted); bmember holds storage indices
+_BODY_ARRAYS = ("bpos", "bvel", "bq", "bL", "bmass", "bmoments", "bstart", "bmember", "boffset", "bid", "bfext",
+                "bvolume")
+_LIST_ARRAYS = ("start", "nbr", "hist", "touch", "ref", "wnear", "tstart", "tlist")
+
+
 class DEM:
-    """Soft-sphere DEM of one material in planar walls.
+    """Soft-sphere DEM of one material: free spheres and rigid clumps in planar and mesh walls.
 
     Parameters
     ----------
-    position, velocity, omega : (n, 3) float64 [m], [m/s], [rad/s]
+    position, velocity, omega : (n, 3) float64 [m], [m/s], [rad/s] of the free spheres (n may be 0)
     radius : (n,) float64 [m]
     material : Material
-    walls : PlaneWalls
+    walls : PlaneWalls or None
     dt : float [s]
         Refused above the explicit stability limit (``config.stability_limit``);
         a warning above ``max_dt_fraction`` (0.2) of the Rayleigh time.
+    mesh : TriangleWalls, optional
+        Static triangle walls (e.g. the rough fracture walls).
+    clumps : Clumps, optional
+        Rigid multi-sphere grains (their spheres are listed after the free spheres).
+    periodic : PeriodicBox, optional
+    servo : ServoWall, optional
+        One planar wall moved to hold a normal load.
     skin : float [m]
         Neighbour-list skin (default: the smallest radius).
     gravity : (3,) [m/s²]
     """
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
+    MESH_SLOTS = 8  # mesh contacts one sphere may have at once
 
-    def __init__(self, position, velocity, omega, radius, material: Material, walls: PlaneWalls, dt: float,
-                 *, skin: float | None = None, gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2):
-        pos = np.array(position, dtype=np.float64, order="C").reshape(-1, 3)
-        n = pos.shape[0]
-        vel = np.array(velocity, dtype=np.float64, order="C").reshape(n, 3)
-        om = np.array(omega, dtype=np.float64, order="C").reshape(n, 3)
-        rad = np.array(radius, dtype=np.float64).reshape(n)
-        if np.any(~(rad > 0)):
-            bad = rad[~(rad > 0)][0]
-            raise ValueError(f"radius {bad!r} must be > 0 [m]")
-        for name, a in (("position", pos), ("velocity", vel), ("omega", om)):
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"{name} contains NaN or infinite values")
+    def __init__(self, position, velocity, omega, radius, material: Material, walls: PlaneWalls | None, dt: float,
+                 *, mesh: TriangleWalls | None = None, clumps: Clumps | None = None,
+                 periodic: PeriodicBox | None = None, servo: ServoWall | None = None, skin: float | None = None,
+                 gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2):
         if not isinstance(material, Material):
             raise TypeError(f"material must be a Material, got {type(material).__name__}")
-        r_min = float(rad.min())
+        walls = PlaneWalls.none() if walls is None else walls
+        if not isinstance(walls, PlaneWalls):
+            raise TypeError(f"walls must be PlaneWalls or None, got {type(walls).__name__}")
+        if len(walls) > self.MAX_WALLS:
+            raise ValueError(f"{len(walls)} planar walls; at most {self.MAX_WALLS} are supported")
+        if mesh is not None and not isinstance(mesh, TriangleWalls):
+            raise TypeError(f"mesh must be TriangleWalls, got {type(mesh).__name__}")
+        if servo is not None and not (0 <= servo.wall < len(walls)):
+            raise ValueError(f"servo wall {servo.wall} must index one of the {len(walls)} planar walls")
+        self.material = material
+        self.gravity = np.asarray(gravity, dtype=np.float64).reshape(3)
+        self.mesh = mesh
+        self.periodic = periodic
+        self.period = np.zeros(3) if periodic is None else periodic.period
+        self.servo = servo
+        self.wall_p = walls.points.copy()
+        self.wall_n = walls.normals.copy()
+        self.wall_v = walls.velocities.copy()
+        self.wall_ref = self.wall_p.copy()
+        self.time = 0.0
+        self.ledger = Ledger()
+        self._law = (material.y_star, material.g_star, material.beta, material.friction,
+                     material.rolling_friction, material.rolling_code, material.cohesion_energy_density)
+        self.next_pid = 0
+        self.next_bid = 0
+        self._empty_state()
+        spheres = self._sphere_rows(position, velocity, omega, radius)
+        bodies = self._clump_rows(clumps) if clumps is not None and len(clumps) else None
+        r_all = np.concatenate([spheres["radius"]] + ([bodies[1]["radius"]] if bodies else []))
+        if r_all.size == 0:
+            raise ValueError("the DEM needs at least one grain")
+        r_min = float(r_all.min())
         t_r = rayleigh_time(r_min, material)
         limit = stability_limit(r_min, material, MAX_OVERLAP_FRACTION)
         if not (dt > 0 and dt < limit):
@@ -134,85 +163,292 @@ class DEM:
         if dt > max_dt_fraction * t_r:
             warnings.warn(f"dt = {dt:.4g} s is {dt / t_r:.2f} of the Rayleigh time (above {max_dt_fraction}): "
                           "contacts may be under-resolved", stacklevel=2)
-        if len(walls.points) > self.MAX_WALLS:
-            raise ValueError(f"{len(walls.points)} planar walls; at most {self.MAX_WALLS} are supported")
-        self.material = material
-        self.walls = walls
         self.dt = float(dt)
-        self.skin = float(rad.min() if skin is None else skin)
+        self.skin = float(r_min if skin is None else skin)
         if not self.skin > 0:
             raise ValueError(f"skin = {skin!r} must be > 0 [m]")
-        self.gravity = np.asarray(gravity, dtype=np.float64).reshape(3)
-        self.pos, self.vel, self.omega, self.radius = pos, vel, om, rad
-        self.mass = material.density * 4.0 / 3.0 * np.pi * rad**3
-        self.inertia = 0.4 * self.mass * rad**2
-        self.pid = np.arange(n, dtype=np.int64)
-        self.force = np.zeros((n, 3))
-        self.torque = np.zeros((n, 3))
-        self.whist = np.zeros((n, len(walls.points), 6))
-        self.wtouch = np.zeros((n, len(walls.points)), np.uint8)
-        # contact constants, once
-        self._law = (material.y_star, material.g_star, material.beta, material.friction,
-                     material.rolling_friction, material.rolling_code)
-        self.time = 0.0
-        self.n = n
-        self._rebuild()
+        self._r_max = float(r_all.max())
+        if mesh is not None:
+            self._bin_mesh()
+        self._append(spheres, bodies)
+        self._rebuild(None)
         self._forces()
+
+    # ------------------------------------------------------------ building
+
+    def _empty_state(self) -> None:
+        s, nw = self.MESH_SLOTS if self.mesh is not None else 0, len(self.wall_p)
+        z3 = np.zeros((0, 3))
+        self.pos, self.vel, self.omega, self.force, self.torque, self.fext, self.text = (z3.copy() for _ in range(7))
+        self.radius, self.mass, self.inertia = np.zeros(0), np.zeros(0), np.zeros(0)
+        self.pid = np.zeros(0, np.int64)
+        self.body = np.zeros(0, np.int64)
+        self.whist = np.zeros((0, nw, 6))
+        self.wtouch = np.zeros((0, nw), np.uint8)
+        self.mkey = np.full((0, s), -1, np.int64)
+        self.mhist = np.zeros((0, s, 6))
+        self.mnorm = np.zeros((0, s, 3))
+        self.bpos, self.bvel, self.bL = z3.copy(), z3.copy(), z3.copy()
+        self.bq = np.zeros((0, 4))
+        self.bmass = np.zeros(0)
+        self.bvolume = np.zeros(0)
+        self.bmoments = z3.copy()
+        self.bstart = np.zeros(1, np.int64)
+        self.bmember = np.zeros(0, np.int64)
+        self.boffset = z3.copy()
+        self.bid = np.zeros(0, np.int64)
+        self.bfext = np.zeros((0, 6))
+        self.n = 0
+
+    def _sphere_rows(self, position, velocity, omega, radius) -> dict:
+        pos = np.array(position, dtype=np.float64).reshape(-1, 3)
+        n = pos.shape[0]
+        vel = np.array(velocity, dtype=np.float64).reshape(n, 3)
+        om = np.array(omega, dtype=np.float64).reshape(n, 3)
+        rad = np.array(radius, dtype=np.float64).reshape(n)
+        if np.any(~(rad > 0)):
+            raise ValueError(f"radius {rad[~(rad > 0)][0]!r} must be > 0 [m]")
+        for name, a in (("position", pos), ("velocity", vel), ("omega", om)):
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name} contains NaN or infinite values")
+        mass = self.material.density * 4.0 / 3.0 * np.pi * rad**3
+        return dict(pos=pos, vel=vel, omega=om, radius=rad, mass=mass, inertia=0.4 * mass * rad**2,
+                    body=np.full(n, -1, np.int64))
+
+    def _clump_rows(self, clumps: Clumps):
+        """(body rows, their sphere rows) for new clumps; sphere ``body`` holds clump numbers from 0."""
+        rho = self.material.density
+        bpos, bvel, bq, bL, bmass, bmom, bvol, counts, offs = [], [], [], [], [], [], [], [], []
+        rad, kind_of = [], []
+        for c in range(len(clumps)):
+            t = clumps.templates[clumps.kind[c]]
+            axes = np.array(t.principal_axes, float)
+            if np.linalg.det(axes) < 0:
+                axes[:, 2] *= -1.0
+            # body frame = principal frame: q_body->space = q_user * q_axes
+            rot = matrix_from_quaternion(clumps.orientation[c]) @ axes
+            q = quaternion_from_matrix(rot)
+            moments = rho * np.asarray(t.principal_moments, float)
+            w_body = rot.T @ clumps.omega[c]
+            bpos.append(clumps.position[c])
+            bvel.append(clumps.velocity[c])
+            bq.append(q)
+            bL.append(rot @ (moments * w_body))
+            bmass.append(rho * t.volume)
+            bvol.append(t.volume)
+            bmom.append(moments)
+            counts.append(len(t.radii))
+            offs.append(t.centres @ axes)  # rows: centres in the principal frame
+            rad.append(t.radii)
+            kind_of.append(np.full(len(t.radii), c))
+        offs = np.concatenate(offs)
+        rad = np.concatenate(rad)
+        kind_of = np.concatenate(kind_of)
+        bq = np.array(bq)
+        bpos = np.array(bpos)
+        world = np.concatenate([bpos[k] + matrix_from_quaternion(bq[k]) @ offs[bstart:bstart + m].T
+                                for k, (bstart, m) in enumerate(zip(np.cumsum([0] + counts[:-1]), counts))], axis=1).T
+        mass = np.array(bmass)[kind_of]
+        spheres = dict(pos=np.ascontiguousarray(world), vel=np.zeros((len(rad), 3)), omega=np.zeros((len(rad), 3)),
+                       radius=rad, mass=mass, inertia=0.4 * mass * rad**2, body=kind_of.astype(np.int64))
+        bodies = dict(bpos=bpos, bvel=np.array(bvel), bq=bq, bL=np.array(bL), bmass=np.array(bmass),
+                      bmoments=np.array(bmom), bvolume=np.array(bvol), counts=np.array(counts), boffset=offs)
+        return bodies, spheres
+
+    def _append(self, spheres: dict | None, bodies) -> None:
+        """Add sphere rows and clump rows to the state (before a rebuild)."""
+        nw, s = len(self.wall_p), self.mkey.shape[1]
+        rows = []
+        if spheres is not None and len(spheres["radius"]):
+            rows.append(spheres)
+        nb0 = len(self.bmass)
+        if bodies is not None:
+            b, members = bodies
+            members = dict(members)
+            members["body"] = members["body"] + nb0
+            rows.append(members)
+            start_new = self.bstart[-1] + np.cumsum(np.concatenate([[0], b["counts"]]))[1:]
+            first = self.n + (len(spheres["radius"]) if spheres is not None else 0)
+            self.bstart = np.concatenate([self.bstart, start_new])
+            self.bmember = np.concatenate([self.bmember, first + np.arange(len(members["radius"]))])
+            self.boffset = np.concatenate([self.boffset, b["boffset"]])
+            for name in ("bpos", "bvel", "bq", "bL", "bmass", "bmoments", "bvolume"):
+                setattr(self, name, np.ascontiguousarray(np.concatenate([getattr(self, name), b[name]])))
+            m = len(b["bmass"])
+            self.bid = np.concatenate([self.bid, self.next_bid + np.arange(m)])
+            self.next_bid += m
+            self.bfext = np.concatenate([self.bfext, np.zeros((m, 6))])
+            self.ledger.inserted += m
+        for r in rows:
+            k = len(r["radius"])
+            if r is spheres:
+                self.ledger.inserted += k
+            add = dict(r)
+            add["pid"] = self.next_pid + np.arange(k)
+            self.next_pid += k
+            for name in ("force", "torque", "fext", "text"):
+                add[name] = np.zeros((k, 3))
+            add["whist"] = np.zeros((k, nw, 6))
+            add["wtouch"] = np.zeros((k, nw), np.uint8)
+            add["mkey"] = np.full((k, s), -1, np.int64)
+            add["mhist"] = np.zeros((k, s, 6))
+            add["mnorm"] = np.zeros((k, s, 3))
+            for name in _SPHERE_ARRAYS:
+                setattr(self, name, np.ascontiguousarray(np.concatenate([getattr(self, name), add[name]])))
+            self.n += k
+        if bodies is not None:  # spheres of new clumps follow their clump from the start
+            CK.clump_step(self.pos, self.vel, self.omega, self.force, self.torque, self.bstart, self.bmember,
+                          self.boffset, self.bpos, self.bvel, self.bq, self.bL, self.bmass, self.bmoments,
+                          self.bfext, self.gravity, self.period, self.dt, 0.0, False, self.pos, self.skin)
+
+    def _bin_mesh(self) -> None:
+        m = self.mesh
+        pad = self._r_max + self.skin
+        lo = m.vertices.min(axis=0) - pad
+        hi = m.vertices.max(axis=0) + pad
+        cell = max(2.0 * self._r_max + self.skin, float((hi - lo).max()) / 256.0)
+        dims = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64))
+        self._mesh_grid = (lo, cell, dims)
+        self._mesh_cells = MK.bin_triangles(m.vertices, m.faces, lo, cell, dims, pad)
 
     # ---------------------------------------------------------------- list
 
-    def _rebuild(self) -> None:
-        """Sort grains by cell, rebuild the half list, carry the history (see module docstring)."""
-        cell = 2.0 * float(self.radius.max()) + self.skin
+    def _wrap(self) -> None:
+        if self.periodic is None:
+            return
+        lo, per = self.periodic.lo, self.period
+        for a in range(3):
+            if per[a] > 0:
+                self.pos[:, a] = lo[a] + np.mod(self.pos[:, a] - lo[a], per[a])
+                if len(self.bpos):
+                    self.bpos[:, a] = lo[a] + np.mod(self.bpos[:, a] - lo[a], per[a])
+
+    def _rebuild(self, old=None) -> None:
+        """Sort grains by cell, rebuild the half list, carry the history (see module docstring).
+
+        ``old``: (pid, start, nbr, hist) of the list to carry the history from; by default the
+        current one (an insertion or removal passes the list from before it changed the rows).
+        """
+        if old is None and hasattr(self, "start"):
+            old = (self.pid, self.start, self.nbr, self.hist)
+        self._wrap()
+        cell = 2.0 * self._r_max + self.skin
         lo = self.pos.min(axis=0) - 1e-12
         hi = self.pos.max(axis=0) + 1e-12
         dims = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64))
+        for a in range(3):
+            if self.period[a] > 0:
+                lo[a] = self.periodic.lo[a]
+                dims[a] = int(self.period[a] // cell)
+                if dims[a] < 3:
+                    raise ValueError(f"periodic axis {'xyz'[a]} is {self.period[a]:.4g} m long: it must hold 3 "
+                                     f"neighbour cells of {cell:.4g} m (2 r_max + skin)")
         order, cid = K.cell_order(self.pos, lo, cell, dims)
-        old_pid, old = self.pid, getattr(self, "start", None)
         # the force slots are rewritten after every rebuild: free them before the new list exists
         self.slot_f = self.slot_t = self.slot_on = None
-        for name in ("pos", "vel", "omega", "radius", "mass", "inertia", "pid", "force", "torque", "whist",
-                     "wtouch"):
+        for name in _SPHERE_ARRAYS:
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
-        start, nbr, rstart, rslot = K.build_half_list(self.pos, self.radius, self.skin, lo, cell, dims, cid)
-        hist = np.empty((nbr.size, 6))
+        if self.bmember.size:
+            inverse = np.empty(self.n, np.int64)
+            inverse[order] = np.arange(self.n)
+            self.bmember = np.ascontiguousarray(inverse[self.bmember])
+        start, nbr, rstart, rslot = K.build_half_list(self.pos, self.radius, self.skin, lo, cell, dims, cid,
+                                                      self.body, self.period)
+        hist = np.zeros((nbr.size, 6))
         touch = np.zeros(nbr.size, np.uint8)
-        if old is not None:
-            old_index = np.empty(self.n, np.int64)
-            old_index[old_pid] = np.arange(self.n)
-            K.carry_history(old_index, old_pid, self.start, self.nbr, self.hist, self.pid, start, nbr, hist, touch)
-        else:
-            hist[:] = 0.0
+        if old is not None and old[2].size:
+            old_pid, old_start, old_nbr, old_hist = old
+            old_index = np.full(max(self.next_pid, 1), -1, np.int64)
+            old_index[old_pid] = np.arange(old_pid.size)
+            K.carry_history(old_index, old_pid, old_start, old_nbr, old_hist, self.pid, start, nbr, hist, touch)
         self.start, self.nbr = start, nbr
         self.hist = hist
         # a carried history means the pair was touching: its slots are live until it separates
         self.touch = touch
-        self.gstart, self.jslot = K.gather_layout(start, nbr, rstart, rslot)
-        del rstart, rslot  # only the gather layout needs the reverse index
-        self.slot_f = np.zeros((2 * nbr.size, 3))
-        self.slot_t = np.zeros((2 * nbr.size, 3))
-        self.slot_on = np.zeros(2 * nbr.size, np.uint8)  # set by the first force pass
+        self._layout(rstart, rslot)
         self.ref = self.pos.copy()
-        # walls within reach before the next rebuild (a grain moves < skin/2 until then), and the
-        # walls a grain still touches (so their history is cleared when it leaves)
-        dist = np.einsum(
-            "iwc,wc->iw", self.pos[:, None, :] - self.walls.points[None, :, :], self.walls.normals)
-        near = (dist < (self.radius + self.skin)[:, None]) | (self.wtouch > 0)
-        self.wnear = (near.astype(np.int64) << np.arange(near.shape[1], dtype=np.int64)).sum(axis=1)
+        self.wall_ref = self.wall_p.copy()
+        # walls within reach before the next rebuild (grains and walls move < skin/2 until then), and
+        # the walls a grain still touches (so their history is cleared when it leaves)
+        if len(self.wall_p):
+            dist = np.einsum("iwc,wc->iw", self.pos[:, None, :] - self.wall_p[None, :, :], self.wall_n)
+            near = (dist < (self.radius + self.skin)[:, None]) | (self.wtouch > 0)
+            self.wnear = (near.astype(np.int64) << np.arange(near.shape[1], dtype=np.int64)).sum(axis=1)
+        else:
+            self.wnear = np.zeros(self.n, np.int64)
+        if self.mesh is not None:
+            lo_m, cell_m, dims_m = self._mesh_grid
+            self.tstart, self.tlist = MK.near_triangles(self.pos, self.radius, self.skin, self.mesh.vertices,
+                                                        self.mesh.faces, lo_m, cell_m, dims_m, *self._mesh_cells)
+        else:
+            self.tstart, self.tlist = np.zeros(self.n + 1, np.int64), np.zeros(0, np.int64)
+
+    def _layout(self, rstart, rslot) -> None:
+        """Gather layout and force slots of the current list (slots of touching pairs are live)."""
+        self.gstart, self.jslot = K.gather_layout(self.start, self.nbr, rstart, rslot)
+        self.slot_f = np.zeros((2 * self.nbr.size, 3))
+        self.slot_t = np.zeros((2 * self.nbr.size, 3))
+        self.slot_on = np.zeros(2 * self.nbr.size, np.uint8)
+        rows = np.repeat(np.arange(self.n), np.diff(self.start))
+        live = self.touch > 0
+        self.slot_on[(self.gstart[rows] + np.arange(self.nbr.size) - self.start[rows])[live]] = 1
+        self.slot_on[self.jslot[live]] = 1
+        self._mkey_new = np.full_like(self.mkey, -1)
+        self._mhist_new = np.zeros_like(self.mhist)
+        self._mnorm_new = np.zeros_like(self.mnorm)
+        self._mgap = np.zeros(self.mkey.shape)
+        self.fadd = self.fext if self.mesh is None else np.zeros_like(self.fext)
+        self.tadd = self.text if self.mesh is None else np.zeros_like(self.text)
 
     # -------------------------------------------------------------- forces
 
-    def _forces(self, half: float = 0.0) -> tuple[int, int, bool]:
-        y_star, g_star, beta, mu, mu_r, roll = self._law
+    def _forces(self, half: float = 0.0) -> tuple[int, int, int, bool]:
+        """Forces at the current positions, then the kick by ``half`` (and the drift when ``half == 1``)."""
+        y_star, g_star, beta, mu, mu_r, roll, k_coh = self._law
         pc = K.pair_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.start, self.nbr, self.hist,
                            self.touch, self.gstart, self.jslot, self.slot_f, self.slot_t, self.slot_on,
-                           y_star, g_star, beta, mu, mu_r, roll, self.dt)
-        wc, far = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
-                                    self.gstart, self.slot_f, self.slot_t, self.slot_on, self.walls.points,
-                                    self.walls.normals, self.wnear, self.whist, self.wtouch, self.force, self.torque,
-                                    self.gravity, y_star, g_star, beta, mu, mu_r, roll, self.dt, half, self.ref,
-                                    self.skin)
-        return int(pc), int(wc), far > 0
+                           y_star, g_star, beta, mu, mu_r, roll, k_coh, self.period, self.dt)
+        mc = 0
+        if self.mesh is not None:
+            m = self.mesh
+            mc, over = MK.mesh_wall_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.tstart,
+                                           self.tlist, m.vertices, m.faces, m.tri_edges, m.edge_vertices,
+                                           self.mkey, self.mhist, self.mnorm, self._mkey_new, self._mhist_new,
+                                           self._mnorm_new, self._mgap, self.fadd, self.tadd, self.fext, self.text,
+                                           y_star, g_star, beta, mu, mu_r, roll, self.dt)
+            if over:
+                raise BlowUpError(f"{over} mesh contacts beyond the {self.MESH_SLOTS} slots of a grain: grains "
+                                  "are jammed into a mesh corner (dt too large or the mesh finer than the grains)")
+            self.mkey, self._mkey_new = self._mkey_new, self.mkey
+            self.mhist, self._mhist_new = self._mhist_new, self.mhist
+            self.mnorm, self._mnorm_new = self._mnorm_new, self.mnorm
+        servo = -1 if self.servo is None else self.servo.wall
+        wc, far, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
+                                          self.body, self.gstart, self.slot_f, self.slot_t, self.slot_on,
+                                          self.wall_p, self.wall_n, self.wall_v, self.wnear, self.whist, self.wtouch,
+                                          self.fadd, self.tadd, self.force, self.torque, self.gravity, y_star, g_star,
+                                          beta, mu, mu_r, roll, k_coh, servo, self.dt, half, self.ref, self.skin)
+        if len(self.bmass):
+            far += self._clump_step(half, half == 1.0)
+        if self.servo is not None:
+            self.servo_load = float(load)
+            self.wall_v[servo] = self.servo.speed(load) * self.wall_n[servo]
+        if half == 1.0:
+            far += self._drift_walls()
+        return int(pc), int(wc), int(mc), far > 0
+
+    def _clump_step(self, half: float, move: bool) -> int:
+        return CK.clump_step(self.pos, self.vel, self.omega, self.force, self.torque, self.bstart, self.bmember,
+                             self.boffset, self.bpos, self.bvel, self.bq, self.bL, self.bmass, self.bmoments,
+                             self.bfext, self.gravity, self.period, self.dt, half, move, self.ref, self.skin)
+
+    def _drift_walls(self) -> int:
+        """Move the planar walls by ``dt v``; 1 if one moved more than skin/2 since the last rebuild."""
+        if not len(self.wall_p) or not np.any(self.wall_v):
+            return 0
+        self.wall_p += self.dt * self.wall_v
+        moved = np.sum((self.wall_p - self.wall_ref) ** 2, axis=1)
+        return int(np.any(moved > 0.25 * self.skin**2))
 
     # ----------------------------------------------------------------- run
 
@@ -223,20 +459,25 @@ class DEM:
             return f"grain {int(self.pid[bad]) + 1} has a NaN or infinite position or velocity"
         rows = np.repeat(np.arange(self.n), np.diff(self.start))
         if self.nbr.size:
-            gap = np.linalg.norm(self.pos[rows] - self.pos[self.nbr], axis=1)
+            d = self.pos[rows] - self.pos[self.nbr]
+            for a in range(3):
+                if self.period[a] > 0:
+                    d[:, a] -= self.period[a] * np.floor(d[:, a] / self.period[a] + 0.5)
+            gap = np.linalg.norm(d, axis=1)
             overlap = (self.radius[rows] + self.radius[self.nbr] - gap) / (2 * np.minimum(self.radius[rows],
                                                                                           self.radius[self.nbr]))
             k = int(np.argmax(overlap))
             if overlap[k] > MAX_OVERLAP_FRACTION:
                 return (f"grains {int(self.pid[rows[k]]) + 1} and {int(self.pid[self.nbr[k]]) + 1} overlap by "
                         f"{overlap[k]:.3g} of a diameter (> {MAX_OVERLAP_FRACTION}): dt too large or contacts too soft")
-        dist = np.einsum("iwc,wc->iw", self.pos[:, None, :] - self.walls.points[None, :, :], self.walls.normals)
-        depth = (self.radius[:, None] - dist) / (2 * self.radius[:, None])
-        i, w = np.unravel_index(int(np.argmax(depth)), depth.shape)
-        if dist[i, w] < 0:
-            return f"grain {int(self.pid[i]) + 1} is outside wall {w} (at {self.pos[i].tolist()} m)"
-        if depth[i, w] > MAX_OVERLAP_FRACTION:
-            return f"grain {int(self.pid[i]) + 1} overlaps wall {w} by {depth[i, w]:.3g} of a diameter"
+        if len(self.wall_p):
+            dist = np.einsum("iwc,wc->iw", self.pos[:, None, :] - self.wall_p[None, :, :], self.wall_n)
+            depth = (self.radius[:, None] - dist) / (2 * self.radius[:, None])
+            i, w = np.unravel_index(int(np.argmax(depth)), depth.shape)
+            if dist[i, w] < 0:
+                return f"grain {int(self.pid[i]) + 1} is outside wall {w} (at {self.pos[i].tolist()} m)"
+            if depth[i, w] > MAX_OVERLAP_FRACTION:
+                return f"grain {int(self.pid[i]) + 1} overlaps wall {w} by {depth[i, w]:.3g} of a diameter"
         return None
 
     def run(self, n_steps: int, *, progress=None, check_every: int = 1000) -> RunStats:
@@ -247,16 +488,19 @@ class DEM:
         if n_steps == 0:
             return stats
         t0 = time.perf_counter()
-        K.kick(self.vel, self.omega, self.force, self.torque, self.mass, self.inertia, self.dt, 0.5)
-        far = K.drift(self.pos, self.vel, self.dt, self.ref, self.skin)
-        pc = wc = 0
+        K.kick(self.vel, self.omega, self.force, self.torque, self.mass, self.inertia, self.body, self.dt, 0.5)
+        far = K.drift(self.pos, self.vel, self.body, self.dt, self.ref, self.skin)
+        if len(self.bmass):
+            far = self._clump_step(0.5, True) > 0 or far
+        far = self._drift_walls() > 0 or far
+        pc = wc = mc = 0
         for step in range(int(n_steps)):
             if far:
                 self._rebuild()
                 stats.rebuilds += 1
             last = step == n_steps - 1
             # not last: the kick is fused with the next step's half kick and its drift
-            pc, wc, far = self._forces(0.5 if last else 1.0)
+            pc, wc, mc, far = self._forces(0.5 if last else 1.0)
             if progress is not None and (step + 1) % 1000 == 0:
                 progress(step + 1)
             if (step + 1) % check_every == 0 and not last:
@@ -266,16 +510,144 @@ class DEM:
         self.time += n_steps * self.dt
         stats.steps = int(n_steps)
         stats.loop_seconds = time.perf_counter() - t0
-        stats.pair_contacts, stats.wall_contacts = pc, wc
+        stats.pair_contacts, stats.wall_contacts, stats.mesh_contacts = pc, wc, mc
         problem = self.health()
         if problem:
             raise BlowUpError(f"after {n_steps} steps: {problem}")
         return stats
 
+    # ------------------------------------------------- insertion and removal
+
+    @property
+    def n_grains(self) -> int:
+        """Grains present: free spheres plus clumps."""
+        return int(np.sum(self.body < 0)) + int(len(self.bmass))
+
+    def insert_spheres(self, position, velocity, omega, radius) -> None:
+        """Add free spheres (between runs); they count as inserted in the ledger."""
+        spheres = self._sphere_rows(position, velocity, omega, radius)
+        self._grow(spheres, None)
+
+    def insert_clumps(self, clumps: Clumps) -> None:
+        """Add rigid clumps (between runs)."""
+        if not len(clumps):
+            return
+        bodies = self._clump_rows(clumps)
+        self._grow(None, bodies)
+
+    def _grow(self, spheres, bodies) -> None:
+        r = np.concatenate(([] if spheres is None else [spheres["radius"]])
+                           + ([] if bodies is None else [bodies[1]["radius"]]))
+        if r.size == 0:
+            return
+        r_min = float(r.min())
+        if not self.dt < stability_limit(r_min, self.material, MAX_OVERLAP_FRACTION):
+            raise ValueError(f"radius {r_min:.4g} m is too small for dt = {self.dt:.4g} s (explicit stability limit)")
+        if r.max() > self._r_max:
+            self._r_max = float(r.max())
+            if self.mesh is not None:
+                self._bin_mesh()
+        old = (self.pid, self.start, self.nbr, self.hist)
+        self._append(spheres, bodies)
+        self._rebuild(old)
+        self._forces()
+
+    def remove_in_box(self, lo, hi, name: str = "outlet") -> int:
+        """Remove the grains whose centre (a clump's centre of mass) lies in the box ``[lo, hi]``;
+        counted under ``name`` in the ledger. Returns how many grains were removed."""
+        lo = np.asarray(lo, float).reshape(3)
+        hi = np.asarray(hi, float).reshape(3)
+        free_out = (self.body < 0) & np.all((self.pos >= lo) & (self.pos <= hi), axis=1)
+        body_out = np.all((self.bpos >= lo) & (self.bpos <= hi), axis=1) if len(self.bmass) else np.zeros(0, bool)
+        return self.remove(free_out, body_out, name)
+
+    def remove(self, spheres_mask, clumps_mask=None, name: str = "removed") -> int:
+        """Remove free spheres (mask over storage rows; rows of clumps are ignored) and clumps (mask over clumps)."""
+        spheres_mask = np.asarray(spheres_mask, bool) & (self.body < 0)
+        clumps_mask = np.zeros(len(self.bmass), bool) if clumps_mask is None else np.asarray(clumps_mask, bool)
+        count = int(spheres_mask.sum() + clumps_mask.sum())
+        if count == 0:
+            return 0
+        if count == self.n_grains:
+            raise ValueError("removing every grain: the DEM needs at least one grain")
+        old = (self.pid, self.start, self.nbr, self.hist)
+        drop = spheres_mask.copy()
+        if len(self.bmass):
+            drop |= (self.body >= 0) & clumps_mask[np.maximum(self.body, 0)]
+        keep = ~drop
+        new_index = np.cumsum(keep) - 1
+        for name_ in _SPHERE_ARRAYS:
+            setattr(self, name_, np.ascontiguousarray(getattr(self, name_)[keep]))
+        self.n = int(keep.sum())
+        if len(self.bmass):
+            kb = ~clumps_mask
+            counts = np.diff(self.bstart)
+            member_keep = np.repeat(kb, counts)
+            body_new = np.cumsum(kb) - 1
+            self.bmember = np.ascontiguousarray(new_index[self.bmember[member_keep]])
+            self.boffset = np.ascontiguousarray(self.boffset[member_keep])
+            self.bstart = np.concatenate([[0], np.cumsum(counts[kb])]).astype(np.int64)
+            for name_ in _BODY_ARRAYS:
+                if name_ not in ("bstart", "bmember", "boffset"):
+                    setattr(self, name_, np.ascontiguousarray(getattr(self, name_)[kb]))
+            self.body = np.where(self.body >= 0, body_new[np.maximum(self.body, 0)], -1).astype(np.int64)
+        self.ledger.removed[name] = self.ledger.removed.get(name, 0) + count
+        self._rebuild(old)
+        self._forces()
+        return count
+
+    # -------------------------------------------------------- checkpoints
+
+    def save_checkpoint(self, path) -> None:
+        """Everything the next step reads, written atomically (``.npz``); :meth:`load_checkpoint` resumes
+        bit-identically."""
+        arrays = {name: getattr(self, name) for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS}
+        arrays.update(wall_p=self.wall_p, wall_n=self.wall_n, wall_v=self.wall_v, wall_ref=self.wall_ref,
+                      gravity=self.gravity, period=self.period,
+                      scalars=np.array([self.time, self.dt, self.skin, self._r_max]),
+                      counters=np.array([self.next_pid, self.next_bid, self.n, self.ledger.inserted,
+                                         CHECKPOINT_VERSION], np.int64),
+                      removed_names=np.array(list(self.ledger.removed), dtype=str),
+                      removed_counts=np.array(list(self.ledger.removed.values()), np.int64))
+
+        def write(stream):
+            buf = io.BytesIO()
+            np.savez(buf, **arrays)
+            stream.write(buf.getvalue())
+
+        write_atomic(path, write)
+
+    @classmethod
+    def load_checkpoint(cls, path, material: Material, *, mesh: TriangleWalls | None = None,
+                        periodic: PeriodicBox | None = None, servo: ServoWall | None = None) -> "DEM":
+        """A DEM continued from :meth:`save_checkpoint` (give the same material, mesh, periodic box, servo)."""
+        with np.load(path) as data:
+            d = {k: data[k] for k in data.files}
+        if int(d["counters"][4]) != CHECKPOINT_VERSION:
+            raise ValueError(f"{path}: checkpoint version {int(d['counters'][4])}, this code reads "
+                             f"{CHECKPOINT_VERSION}")
+        self = cls.__new__(cls)
+        self.material = material
+        self._law = (material.y_star, material.g_star, material.beta, material.friction,
+                     material.rolling_friction, material.rolling_code, material.cohesion_energy_density)
+        self.mesh, self.periodic, self.servo = mesh, periodic, servo
+        for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS:
+            setattr(self, name, np.ascontiguousarray(d[name]))
+        for name in ("wall_p", "wall_n", "wall_v", "wall_ref", "gravity", "period"):
+            setattr(self, name, np.ascontiguousarray(d[name]))
+        self.time, self.dt, self.skin, self._r_max = (float(x) for x in d["scalars"])
+        self.next_pid, self.next_bid, self.n, inserted = (int(x) for x in d["counters"][:4])
+        self.ledger = Ledger(inserted, dict(zip(d["removed_names"].tolist(), d["removed_counts"].tolist())))
+        if mesh is not None:
+            self._bin_mesh()
+        rstart, rslot = K.reverse_index(self.start, self.nbr)
+        self._layout(rstart, rslot)
+        return self
+
     # ------------------------------------------------------------- output
 
     def state_by_id(self) -> dict:
-        """Arrays in original grain order (id 0..n-1)."""
+        """Sphere arrays in original sphere order (id 1..n; a clump's spheres follow the free spheres)."""
         inv = np.argsort(self.pid)
         return {
             "id": self.pid[inv] + 1,
@@ -283,9 +655,28 @@ class DEM:
             "velocity": self.vel[inv],
             "omega": self.omega[inv],
             "radius": self.radius[inv],
+            "clump": self.body[inv],
+        }
+
+    def grains(self) -> dict:
+        """One row per grain (free sphere or clump): position (a clump's centre of mass) [m],
+        velocity [m/s], mass [kg], equivalent radius [m] (of the sphere of equal volume), clump (bool)."""
+        free = self.body < 0
+        r_eq = np.cbrt(3.0 * self.bvolume / (4.0 * np.pi))
+        return {
+            "position": np.concatenate([self.pos[free], self.bpos]),
+            "velocity": np.concatenate([self.vel[free], self.bvel]),
+            "mass": np.concatenate([self.mass[free], self.bmass]),
+            "radius": np.concatenate([self.radius[free], r_eq]),
+            "clump": np.concatenate([np.zeros(int(free.sum()), bool), np.ones(len(self.bmass), bool)]),
         }
 
     def kinetic_energy(self) -> tuple[float, float]:
-        """Translational and rotational kinetic energy [J]."""
-        return (float(0.5 * np.sum(self.mass[:, None] * self.vel**2)),
-                float(0.5 * np.sum(self.inertia[:, None] * self.omega**2)))
+        """Translational and rotational kinetic energy of the grains [J]."""
+        free = self.body < 0
+        et = 0.5 * np.sum(self.mass[free, None] * self.vel[free] ** 2) + 0.5 * np.sum(self.bmass[:, None] * self.bvel**2)
+        er = 0.5 * np.sum(self.inertia[free, None] * self.omega[free] ** 2)
+        if len(self.bmass):
+            er += 0.5 * float(np.sum(self.bL * self.omega[self.bmember[self.bstart[:-1]]]))
+        return float(et), float(er)
+
