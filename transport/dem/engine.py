@@ -246,7 +246,7 @@ class DEM:
         kind_of = np.concatenate(kind_of)
         bq = np.array(bq)
         bpos = np.array(bpos)
-        world = np.concatenate([bpos[k] + matrix_from_quaternion(bq[k]) @ offs[bstart:bstart + m].T
+        world = np.concatenate([bpos[k][:, None] + matrix_from_quaternion(bq[k]) @ offs[bstart:bstart + m].T
                                 for k, (bstart, m) in enumerate(zip(np.cumsum([0] + counts[:-1]), counts))], axis=1).T
         mass = np.array(bmass)[kind_of]
         spheres = dict(pos=np.ascontiguousarray(world), vel=np.zeros((len(rad), 3)), omega=np.zeros((len(rad), 3)),
