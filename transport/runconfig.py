@@ -1,0 +1,766 @@
+"""A run from a TOML file: validated, frozen dataclasses, and a dry-run estimate.
+
+Sections (docs/studies.md lists every key): ``[run]`` (duration, seed, dt),
+``[geometry.fracture]`` (a fracture spec built later through roughfrac at the
+CLI edge) or ``[geometry.mesh]`` (mesh files), ``[fluid]``, ``[particles]``
+(density, material, default size and shapes), ``[injection]`` (loading with its
+unit; a sequence or explicit ``[[injection.stages]]``), ``[outputs]`` (cadences)
+and ``[metrics]`` (thresholds).
+
+Dimensional values are a number in SI units or a string ``"value unit"``
+(``"0.6 mm"``, ``"5 cP"``, ``"1e7 Pa"``); the loading always carries its unit
+(``"0.84 lb/gal"``, pounds added per gallon of clean fluid, or ``"100 kg/m3"``).
+Unknown keys, units of the wrong kind and values out of range raise
+``ValueError`` naming the key path (``particles.density``), the value and the
+allowed range or units.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import re
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import Material, rayleigh_time, recommended_dt
+from .injection import (
+    PPG,
+    RSA_JAMMING_FRACTION,
+    SEQUENCES,
+    SHAPES,
+    US_GALLON,
+    Stage,
+    build_sequence,
+    check_inlet_loading,
+)
+from .metrics import DepositionCriteria
+
+__all__ = [
+    "UNITS",
+    "WALL_KINDS",
+    "RunControl",
+    "FractureGeometry",
+    "MeshGeometry",
+    "FluidConfig",
+    "ParticlesConfig",
+    "InjectionConfig",
+    "OutputsConfig",
+    "MetricsConfig",
+    "RunConfig",
+    "load_config",
+    "parse_config",
+    "DryRun",
+    "dry_run",
+    "min_rayleigh_time",
+    "THROUGHPUT",
+]
+
+_BBL = 42 * US_GALLON  # m³, the oil barrel (42 US gallons, exact)
+UNITS = {
+    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6},
+    "area": {"m2": 1.0, "m^2": 1.0, "cm2": 1e-4, "mm2": 1e-6},
+    "volume": {"m3": 1.0, "m^3": 1.0, "L": 1e-3, "gal": US_GALLON, "bbl": _BBL},
+    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "min": 60.0},
+    "velocity": {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3},
+    "rate": {"m3/s": 1.0, "m^3/s": 1.0, "L/s": 1e-3, "L/min": 1e-3 / 60, "bbl/min": _BBL / 60},
+    "density": {"kg/m3": 1.0, "kg/m^3": 1.0, "g/cm3": 1e3, "g/cm^3": 1e3},
+    "viscosity": {"Pa s": 1.0, "Pa.s": 1.0, "mPa s": 1e-3, "mPa.s": 1e-3, "cP": 1e-3},
+    "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
+    # pounds of proppant added per US gallon of clean fluid ("ppa"), or kg per m³ of clean fluid
+    "loading": {"lb/gal": PPG, "ppa": PPG, "kg/m3": 1.0, "kg/m^3": 1.0},
+}
+SI = {"length": "m", "area": "m²", "volume": "m³", "time": "s", "velocity": "m/s", "rate": "m³/s",
+      "density": "kg/m³", "viscosity": "Pa s", "pressure": "Pa", "loading": "kg/m³"}
+# roughfrac.walls.WALL_KINDS, repeated (transport does not import roughfrac; a test compares them)
+WALL_KINDS = ("gaussian", "planar", "pyramid-horizontal", "pyramid-vertical", "pyramid-checkerboard", "pyramid-random")
+JRC_MAX = 85.2671  # the Xie–Pariseau coefficient: JRC = 85.2671 (D - 1)^0.5679 reaches it at D = 2
+THROUGHPUT = 9e6  # sphere-steps per second: the DEM's measured speed on 2 cores (DESIGN.md, 8.5e6), rounded
+_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
+
+
+class _Table:
+    """A TOML table being read: typed getters that name the key path; leftovers are errors."""
+
+    def __init__(self, data, path: str):
+        if not isinstance(data, dict):
+            raise ValueError(f"{path or 'the config'} must be a table, not {type(data).__name__} {data!r}")
+        self.data, self.path, self.used, self.allowed = data, path, set(), ()
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def has(self, name: str) -> bool:
+        return name in self.data
+
+    def raw(self, name: str, default=None, *, required=False):
+        if name not in self.data:
+            if required:
+                raise ValueError(f"{self.key(name)} is missing (required)")
+            return default
+        self.used.add(name)
+        return self.data[name]
+
+    def table(self, name: str, *, required=False):
+        value = self.raw(name, None, required=required)
+        return None if value is None else _Table(value, self.key(name))
+
+    def finish(self):
+        unknown = sorted(set(self.data) - self.used)
+        if unknown:
+            where = f"in [{self.path}]" if self.path else "at the top level"
+            raise ValueError(f"unknown key(s) {', '.join(self.key(k) for k in unknown)} {where}; "
+                             f"allowed here: {', '.join(self.allowed)}")
+
+    def quantity(self, name, dimension, default=None, *, required=False, lo=None, hi=None, lo_open=True,
+                 hi_open=False, unit_required=False):
+        value = self.raw(name, default, required=required)
+        if value is None:
+            return None
+        return _quantity(self.key(name), value, dimension, lo, hi, lo_open, hi_open, unit_required)
+
+    def number(self, name, default=None, *, required=False, lo=None, hi=None, lo_open=False, hi_open=False):
+        value = self.raw(name, default, required=required)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{self.key(name)} = {value!r} must be a number")
+        return _range(self.key(name), float(value), lo, hi, lo_open, hi_open, "")
+
+    def integer(self, name, default=None, *, required=False, lo=None):
+        value = self.raw(name, default, required=required)
+        if value is None:
+            return None
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ValueError(f"{self.key(name)} = {value!r} must be an integer")
+        if lo is not None and value < lo:
+            raise ValueError(f"{self.key(name)} = {value!r} must be an integer >= {lo}")
+        return int(value)
+
+    def choice(self, name, choices, default=None, *, required=False):
+        value = self.raw(name, default, required=required)
+        if value is None:
+            return None
+        if value not in choices:
+            raise ValueError(f"{self.key(name)} = {value!r} must be one of {tuple(choices)}")
+        return value
+
+    def boolean(self, name, default=None):
+        value = self.raw(name, default)
+        if not isinstance(value, bool):
+            raise ValueError(f"{self.key(name)} = {value!r} must be true or false")
+        return value
+
+    def list(self, name, default=None, *, required=False):
+        value = self.raw(name, default, required=required)
+        if value is None:
+            return None
+        if not isinstance(value, list) or not value:
+            raise ValueError(f"{self.key(name)} = {value!r} must be a non-empty list")
+        return value
+
+
+def _range(key, value, lo, hi, lo_open, hi_open, unit, shown=None):
+    if not math.isfinite(value):
+        raise ValueError(f"{key} = {shown if shown is not None else value!r} must be a finite number")
+    bad_lo = lo is not None and (value <= lo if lo_open else value < lo)
+    bad_hi = hi is not None and (value >= hi if hi_open else value > hi)
+    if bad_lo or bad_hi:
+        left = "(" if lo_open or lo is None else "["
+        right = ")" if hi_open or hi is None else "]"
+        rng = f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
+        raise ValueError(f"{key} = {shown if shown is not None else value!r} must lie in {rng}"
+                         f"{' ' + unit if unit else ''}")
+    return value
+
+
+def _quantity(key, value, dimension, lo=None, hi=None, lo_open=True, hi_open=False, unit_required=False):
+    units = UNITS[dimension]
+    allowed = ", ".join(units)
+    if isinstance(value, bool):
+        raise ValueError(f"{key} = {value!r} must be a number [{SI[dimension]}] or a string 'value unit' "
+                         f"with unit among {allowed}")
+    if isinstance(value, (int, float)):
+        if unit_required:
+            raise ValueError(f"{key} = {value!r} needs its unit, e.g. '{value} {next(iter(units))}'; "
+                             f"units: {allowed}")
+        si = float(value)
+    elif isinstance(value, str):
+        m = _NUMBER.match(value)
+        if not m:
+            raise ValueError(f"{key} = {value!r} is not 'value unit' (e.g. '1.5 {next(iter(units))}')")
+        number, unit = float(m.group(1)), m.group(2)
+        if unit == "":
+            if unit_required:
+                raise ValueError(f"{key} = {value!r} needs its unit; units: {allowed}")
+            si = number
+        elif unit not in units:
+            kind = next((d for d, u in UNITS.items() if unit in u), None)
+            what = f" (a {kind} unit)" if kind else ""
+            raise ValueError(f"{key} = {value!r} has unit {unit!r}{what}; a {dimension} takes {allowed}")
+        else:
+            si = number * units[unit]
+    else:
+        raise ValueError(f"{key} = {value!r} must be a number [{SI[dimension]}] or a string 'value unit'")
+    return _range(key, si, lo, hi, lo_open, hi_open, SI[dimension],
+                  shown=value if isinstance(value, str) else None)
+
+
+def _quantities(key, values, dimension, **kw):
+    return tuple(_quantity(f"{key}[{i}]", v, dimension, **kw) for i, v in enumerate(values))
+
+
+@dataclass(frozen=True)
+class RunControl:
+    """``[run]``: simulated time [s], seed, DEM step [s] (None: automatic) and the impact speed [m/s] the
+    automatic step resolves; ``dem_steps_per_fluid_step`` (003: the DEM step is 1/10 of the CFD step)."""
+
+    duration: float
+    seed: int
+    dt: float | None
+    max_impact_speed: float
+    dem_steps_per_fluid_step: int
+
+
+@dataclass(frozen=True)
+class FractureGeometry:
+    """``[geometry.fracture]``: the fields of roughfrac's ``FractureSpec`` [m, deg] and its wall / mesh
+    options, for the CLI to build the fracture at the edge."""
+
+    main_length: float
+    height: float
+    main_aperture: float
+    branch_length: float
+    branch_aperture: float
+    angle_deg: float
+    position: float
+    layout: str
+    walls: str
+    jrc: float | None
+    corr_length: float | None
+    rms: float | None
+    mated: bool
+    shear: float
+    spacing: float
+    mesh: str
+    cell_size: float | None
+    junction_size: float | None
+    layers: int
+    seed: int
+
+    @property
+    def inlet_area(self) -> float:
+        """The inlet face, the main fracture's end: ``height x main_aperture`` [m²]."""
+        return self.height * self.main_aperture
+
+    def spec_fields(self) -> dict:
+        """Keyword arguments for ``roughfrac.solids.FractureSpec``."""
+        return {k: getattr(self, k) for k in ("main_length", "height", "main_aperture", "branch_length",
+                                              "branch_aperture", "angle_deg", "position", "layout")}
+
+
+@dataclass(frozen=True)
+class MeshGeometry:
+    """``[geometry.mesh]``: a gmsh volume mesh, wall STL files, the inlet area [m²] (optional) and a
+    roughfrac ``summary.json`` (optional, gives the segment layout for the metrics)."""
+
+    msh: Path
+    walls: tuple
+    inlet_area: float | None
+    summary: Path | None
+
+
+@dataclass(frozen=True)
+class FluidConfig:
+    """``[fluid]``: viscosity [Pa s], density [kg/m³], and the clean-fluid inlet velocity [m/s] (superficial,
+    over the inlet face) or the clean-fluid rate [m³/s] (one of the two)."""
+
+    viscosity: float
+    density: float
+    inlet_velocity: float | None
+    rate: float | None
+
+
+@dataclass(frozen=True)
+class ParticlesConfig:
+    """``[particles]``: the material (its density is the grains' [kg/m³]), and the default grain size [m]
+    and shape mix of stages that name none."""
+
+    material: Material
+    diameter: float
+    shapes: tuple
+    shape_fractions: tuple
+
+    @property
+    def density(self) -> float:
+        return self.material.density
+
+
+@dataclass(frozen=True)
+class InjectionConfig:
+    """``[injection]``: loading [kg/m³ of clean fluid] as given (value, unit), the stages, the sequence
+    name (or ``"stages"``) and the largest solids fraction the inlet may carry."""
+
+    loading: float
+    loading_given: str
+    stages: tuple
+    sequence: str
+    max_inlet_volume_fraction: float
+
+
+@dataclass(frozen=True)
+class OutputsConfig:
+    """``[outputs]``: cadences in simulated time [s]."""
+
+    timeseries: float
+    snapshots: float
+    checkpoints: float
+
+
+@dataclass(frozen=True)
+class MetricsConfig:
+    """``[metrics]``: bed-profile bin width [m], deposition thresholds, front bin count, wall margin [m]."""
+
+    bin_width: float
+    criteria: DepositionCriteria
+    front_min_count: int
+    wall_margin: float
+    dune_window: float | None
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated run; ``source`` is the TOML file (None when parsed from a mapping)."""
+
+    run: RunControl
+    geometry: FractureGeometry | MeshGeometry
+    fluid: FluidConfig
+    particles: ParticlesConfig
+    injection: InjectionConfig
+    outputs: OutputsConfig
+    metrics: MetricsConfig
+    source: Path | None = None
+
+    @property
+    def inlet_area(self) -> float | None:
+        return self.geometry.inlet_area
+
+    @property
+    def clean_rate(self) -> float:
+        """Clean-fluid rate [m³/s]: the given rate, or inlet velocity x inlet area."""
+        if self.fluid.rate is not None:
+            return self.fluid.rate
+        return self.fluid.inlet_velocity * self.inlet_area
+
+    @property
+    def inlet_velocity(self) -> float | None:
+        if self.fluid.inlet_velocity is not None:
+            return self.fluid.inlet_velocity
+        return None if self.inlet_area is None else self.fluid.rate / self.inlet_area
+
+    @property
+    def diameters(self) -> tuple:
+        """All grain sizes injected [m], ascending."""
+        return tuple(sorted({d for s in self.injection.stages for d in s.diameters}))
+
+    @property
+    def shapes(self) -> tuple:
+        return tuple(n for n in SHAPES if any(n in s.shapes for s in self.injection.stages))
+
+
+def _run_section(t: _Table) -> RunControl:
+    t.allowed = ("duration", "seed", "dt", "max_impact_speed", "dem_steps_per_fluid_step")
+    duration = t.quantity("duration", "time", required=True, lo=0)
+    seed = t.integer("seed", required=True, lo=0)
+    dt = t.raw("dt", "auto")
+    if dt != "auto":
+        dt = _quantity(t.key("dt"), dt, "time", lo=0, hi=duration)
+    else:
+        dt = None
+    v = t.quantity("max_impact_speed", "velocity", 1.0, lo=0)
+    k = t.integer("dem_steps_per_fluid_step", 10, lo=1)
+    t.finish()
+    return RunControl(duration, seed, dt, v, k)
+
+
+def _fracture_section(t: _Table) -> FractureGeometry:
+    t.allowed = ("main_length", "height", "main_aperture", "branch_length", "branch_aperture", "angle_deg",
+                 "position", "layout", "walls", "jrc", "corr_length", "rms", "mated", "shear", "spacing", "mesh",
+                 "cell_size", "junction_size", "layers", "seed")
+    L = t.quantity("main_length", "length", required=True, lo=0)
+    H = t.quantity("height", "length", required=True, lo=0)
+    w = t.quantity("main_aperture", "length", required=True, lo=0)
+    lb = t.quantity("branch_length", "length", 0.0, lo=0, lo_open=False)
+    wb = t.quantity("branch_aperture", "length", None if lb > 0 else 1e-3, required=lb > 0, lo=0)
+    angle = t.number("angle_deg", 90.0, lo=15, hi=90)
+    pos = t.number("position", 0.5, lo=0, hi=1, lo_open=True, hi_open=True)
+    layout = t.choice("layout", ("x", "t"), "x")
+    walls = t.choice("walls", WALL_KINDS, "gaussian")
+    jrc = t.number("jrc", None, lo=0, hi=JRC_MAX, hi_open=True)
+    corr = t.quantity("corr_length", "length", None, lo=0)
+    if walls == "gaussian":
+        if jrc is not None and corr is not None:
+            raise ValueError(f"give {t.key('jrc')} or {t.key('corr_length')}, not both")
+        if jrc is None and corr is None:
+            raise ValueError(f"gaussian walls need {t.key('jrc')} (in [0, {JRC_MAX})) or {t.key('corr_length')}")
+    elif jrc is not None or corr is not None:
+        raise ValueError(f"{t.key('jrc')} / {t.key('corr_length')} are for walls = 'gaussian', not {walls!r}")
+    rms = t.quantity("rms", "length", None, lo=0)
+    mated = t.boolean("mated", True)
+    shear = t.quantity("shear", "length", 0.0, lo=0, lo_open=False)
+    spacing = t.quantity("spacing", "length", 5e-4, lo=0, hi=min(w, wb) if lb > 0 else w)
+    mesh = t.choice("mesh", ("tet", "layered"), "tet")
+    if mesh == "layered" and lb > 0:
+        raise ValueError(f"{t.key('mesh')} = 'layered' is for a single fracture (branch_length = 0); use 'tet'")
+    cell = t.quantity("cell_size", "length", None, lo=0)
+    junction = t.quantity("junction_size", "length", None, lo=0)
+    layers = t.integer("layers", 8, lo=1)
+    seed = t.integer("seed", 0, lo=0)
+    t.finish()
+    return FractureGeometry(L, H, w, lb, wb, angle, pos, layout, walls, jrc, corr, rms, mated, shear, spacing,
+                            mesh, cell, junction, layers, seed)
+
+
+def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
+    t.allowed = ("msh", "walls", "inlet_area", "summary")
+
+    def existing(key, value, suffixes):
+        if not isinstance(value, str):
+            raise ValueError(f"{key} = {value!r} must be a file name")
+        p = Path(value)
+        p = p if p.is_absolute() else base / p
+        if p.suffix.lower() not in suffixes:
+            raise ValueError(f"{key} = {value!r} must end in {' or '.join(suffixes)}")
+        if not p.is_file():
+            raise FileNotFoundError(f"{key} = {value!r}: no such file {p}")
+        return p
+
+    msh = existing(t.key("msh"), t.raw("msh", required=True), (".msh",))
+    walls = t.list("walls", None)
+    walls = () if walls is None else tuple(existing(f"{t.key('walls')}[{i}]", v, (".stl",))
+                                           for i, v in enumerate(walls))
+    area = t.quantity("inlet_area", "area", None, lo=0)
+    summary = t.raw("summary", None)
+    summary = None if summary is None else existing(t.key("summary"), summary, (".json",))
+    t.finish()
+    return MeshGeometry(msh, walls, area, summary)
+
+
+def _fluid_section(t: _Table) -> FluidConfig:
+    t.allowed = ("viscosity", "density", "inlet_velocity", "rate")
+    mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
+    rho = t.quantity("density", "density", required=True, lo=0)
+    u = t.quantity("inlet_velocity", "velocity", None, lo=0)
+    q = t.quantity("rate", "rate", None, lo=0)
+    if (u is None) == (q is None):
+        raise ValueError(f"give one of {t.key('inlet_velocity')} [m/s] or {t.key('rate')} [m³/s, clean fluid]")
+    t.finish()
+    return FluidConfig(mu, rho, u, q)
+
+
+def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):
+    shapes = t.list(key_shapes, None)
+    if shapes is None:
+        if t.has(key_fractions):
+            raise ValueError(f"{t.key(key_fractions)} needs {t.key(key_shapes)}")
+        return default_shapes, default_fractions
+    for i, s in enumerate(shapes):
+        if s not in SHAPES:
+            raise ValueError(f"{t.key(key_shapes)}[{i}] = {s!r} must be one of {SHAPES}")
+    fr = t.list(key_fractions, [1.0 / len(shapes)] * len(shapes))
+    if len(fr) != len(shapes) or not all(isinstance(f, (int, float)) and not isinstance(f, bool) for f in fr):
+        raise ValueError(f"{t.key(key_fractions)} = {fr!r} must hold {len(shapes)} numbers (one per shape)")
+    if not all(f >= 0 for f in fr) or abs(sum(fr) - 1) > 1e-9:
+        raise ValueError(f"{t.key(key_fractions)} = {fr!r} must be numbers >= 0 summing to 1")
+    return tuple(shapes), tuple(float(f) for f in fr)
+
+
+def _particles_section(t: _Table) -> ParticlesConfig:
+    t.allowed = ("density", "young", "poisson", "restitution", "friction", "rolling_friction", "rolling_model",
+                 "diameter", "shapes", "shape_fractions")
+    rho = t.quantity("density", "density", required=True, lo=0)
+    young = t.quantity("young", "pressure", required=True, lo=0)
+    nu = t.number("poisson", required=True, lo=-1, hi=0.5, lo_open=True, hi_open=True)
+    e = t.number("restitution", required=True, lo=0, hi=1, lo_open=True)
+    mu = t.number("friction", required=True, lo=0)
+    mur = t.number("rolling_friction", required=True, lo=0)
+    model = t.choice("rolling_model", ("off", "cdt", "epsd2"), "cdt" if mur > 0 else "off")
+    d = t.quantity("diameter", "length", required=True, lo=0)
+    shapes, fr = _shape_mix(t, "shapes", "shape_fractions", ("S3",), (1.0,))
+    t.finish()
+    try:
+        material = Material(density=rho, young=young, poisson=nu, restitution=e, friction=mu, rolling_friction=mur,
+                            rolling_model=model)
+    except ValueError as exc:  # Material names the field; add the section
+        raise ValueError(f"particles.{exc}") from None
+    return ParticlesConfig(material, d, shapes, fr)
+
+
+def _check_fits(keys, diameters, shapes, aperture: float | None) -> None:
+    """Every grain's circumscribed diameter ``d / sphericity`` must pass the inlet aperture."""
+    if aperture is None:
+        return
+    from .dem.clumps import BUILTIN_SPHERICITY
+
+    for key, d in zip(keys, diameters):
+        for s in shapes:
+            if d / BUILTIN_SPHERICITY[s] >= aperture:
+                raise ValueError(
+                    f"{key} = {d:g} m: a {s} grain (circumscribed diameter {d / BUILTIN_SPHERICITY[s]:.4g} m) does "
+                    f"not pass the {aperture:g} m inlet aperture (geometry.fracture.main_aperture); {s} grains "
+                    f"need a diameter in (0, {aperture * BUILTIN_SPHERICITY[s]:.4g}) m")
+
+
+def _stage(t: _Table, loading: float, particles: ParticlesConfig, aperture: float | None) -> Stage:
+    t.allowed = ("diameters", "size_fractions", "shapes", "shape_fractions", "duration", "clean_volume", "loading",
+                 "name")
+    d = t.list("diameters", None)
+    keys = [f"{t.key('diameters')}[{i}]" for i in range(len(d))] if d is not None else ["particles.diameter"]
+    d = (particles.diameter,) if d is None else _quantities(t.key("diameters"), d, "length", lo=0)
+    w = t.list("size_fractions", [1.0 / len(d)] * len(d))
+    shapes, sf = _shape_mix(t, "shapes", "shape_fractions", particles.shapes, particles.shape_fractions)
+    _check_fits(keys, d, shapes, aperture)
+    dur = t.quantity("duration", "time", None, lo=0)
+    vol = t.quantity("clean_volume", "volume", None, lo=0)
+    c = t.quantity("loading", "loading", None, lo=0, lo_open=False, unit_required=True)
+    name = t.raw("name", "")
+    t.finish()
+    try:
+        return Stage(loading if c is None else c, d, tuple(w), shapes, sf, dur, vol, str(name))
+    except ValueError as exc:
+        raise ValueError(f"{t.path}: {exc}") from None
+
+
+def _injection_section(t: _Table, particles: ParticlesConfig, duration: float,
+                       aperture: float | None) -> InjectionConfig:
+    t.allowed = ("loading", "sequence", "diameters", "size_fractions", "duration", "clean_volume", "stages",
+                 "max_inlet_volume_fraction")
+    given = t.raw("loading", required=True)
+    c = _quantity(t.key("loading"), given, "loading", lo=0, lo_open=False, unit_required=True)
+    mx = t.number("max_inlet_volume_fraction", RSA_JAMMING_FRACTION, lo=0, hi=RSA_JAMMING_FRACTION, lo_open=True)
+    if t.has("stages"):
+        for k in ("sequence", "diameters", "size_fractions", "duration", "clean_volume"):
+            if t.has(k):
+                raise ValueError(f"{t.key(k)} is for a sequence; with [[{t.key('stages')}]] each stage carries it")
+        raw = t.list("stages")
+        stages = tuple(_stage(_Table(s, f"{t.key('stages')}[{i}]"), c, particles, aperture)
+                       for i, s in enumerate(raw))
+        seq = "stages"
+    else:
+        seq = t.choice("sequence", SEQUENCES, "mixed")
+        d = t.list("diameters", None)
+        keys = [f"{t.key('diameters')}[{i}]" for i in range(len(d))] if d is not None else ["particles.diameter"]
+        d = (particles.diameter,) if d is None else _quantities(t.key("diameters"), d, "length", lo=0)
+        _check_fits(keys, d, particles.shapes, aperture)
+        w = t.list("size_fractions", None)
+        dur = t.quantity("duration", "time", None, lo=0, hi=duration)
+        vol = t.quantity("clean_volume", "volume", None, lo=0)
+        if seq != "mixed" and dur is None and vol is None:
+            dur = duration
+        try:
+            stages = build_sequence(seq, d, loading=c, duration=dur, clean_volume=vol, size_fractions=w,
+                                    shapes=particles.shapes, shape_fractions=particles.shape_fractions)
+        except ValueError as exc:
+            raise ValueError(f"{t.path}: {exc}") from None
+    for k, s in enumerate(stages[:-1]):
+        if s.open_ended:
+            raise ValueError(f"{t.key('stages')}[{k}] has neither duration nor clean_volume; only the last "
+                             "stage may be open-ended")
+    for k, s in enumerate(stages):
+        try:
+            check_inlet_loading(s.loading, particles.density, max_volume_fraction=mx)
+        except ValueError as exc:
+            where = t.key("loading") if seq != "stages" else f"{t.key('stages')}[{k}].loading"
+            raise ValueError(f"{where}: {exc}") from None
+    t.finish()
+    return InjectionConfig(c, str(given), stages, seq, mx)
+
+
+def _outputs_section(t: _Table, duration: float) -> OutputsConfig:
+    t.allowed = ("timeseries", "snapshots", "checkpoints")
+    vals = [t.quantity(k, "time", required=True, lo=0, hi=duration) for k in t.allowed]
+    t.finish()
+    return OutputsConfig(*vals)
+
+
+def _metrics_section(t: _Table | None) -> MetricsConfig:
+    t = t or _Table({}, "metrics")
+    t.allowed = ("bin_width", "deposit_speed", "contact_gap", "front_min_count", "wall_margin", "dune_window")
+    bw = t.quantity("bin_width", "length", required=True, lo=0)
+    crit = DepositionCriteria(t.quantity("deposit_speed", "velocity", DepositionCriteria.speed, lo=0),
+                              t.quantity("contact_gap", "length", DepositionCriteria.contact_gap, lo=0,
+                                         lo_open=False))
+    n = t.integer("front_min_count", 1, lo=1)
+    margin = t.quantity("wall_margin", "length", 0.0, lo=0, lo_open=False)
+    window = t.quantity("dune_window", "length", None, lo=0)
+    t.finish()
+    return MetricsConfig(bw, crit, n, margin, window)
+
+
+def parse_config(data: dict, base_dir=".", source: Path | None = None) -> RunConfig:
+    """Validate a mapping (a parsed TOML document); relative file names are taken from ``base_dir``."""
+    top = _Table(data, "")
+    top.allowed = ("run", "geometry", "fluid", "particles", "injection", "outputs", "metrics")
+    run = _run_section(top.table("run", required=True))
+    g = top.table("geometry", required=True)
+    g.allowed = ("fracture", "mesh")
+    if g.has("fracture") == g.has("mesh"):
+        raise ValueError("give exactly one of [geometry.fracture] (built by roughfrac) or [geometry.mesh] (files)")
+    geometry = _fracture_section(g.table("fracture")) if g.has("fracture") else _mesh_section(g.table("mesh"),
+                                                                                                Path(base_dir))
+    g.finish()
+    fluid = _fluid_section(top.table("fluid", required=True))
+    if fluid.rate is None and geometry.inlet_area is None:
+        raise ValueError("fluid.inlet_velocity needs the inlet area: give geometry.mesh.inlet_area [m²] "
+                         "or fluid.rate [m³/s] instead")
+    particles = _particles_section(top.table("particles", required=True))
+    aperture = geometry.main_aperture if isinstance(geometry, FractureGeometry) else None
+    injection = _injection_section(top.table("injection", required=True), particles, run.duration, aperture)
+    outputs = _outputs_section(top.table("outputs", required=True), run.duration)
+    metrics = _metrics_section(top.table("metrics", required=True))
+    top.finish()
+    cfg = RunConfig(run, geometry, fluid, particles, injection, outputs, metrics, source)
+    if run.dt is not None:
+        t_r = min_rayleigh_time(cfg)
+        if run.dt > 0.2 * t_r:
+            raise ValueError(f"run.dt = {run.dt:g} s must lie in (0, {0.2 * t_r:.4g}] s: at most 0.2 of the "
+                             f"Rayleigh time {t_r:.4g} s of the smallest sphere (E = {particles.material.young:g} "
+                             "Pa); reduce particles.young or dt (see docs/studies.md)")
+    return cfg
+
+
+def load_config(path) -> RunConfig:
+    """Read and validate a TOML run file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file {path} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"{path}: not valid TOML: {exc}") from None
+    return parse_config(data, path.parent, path.resolve())
+
+
+# -- dry run -----------------------------------------------------------------------------------------------
+
+
+@functools.lru_cache(maxsize=64)
+def _elements(shape: str, diameter: float):
+    """Sphere elements of a built-in grain: their count and the smallest radius [m] (S3: one sphere of
+    radius d/2; S1, S2: the clump template of :mod:`transport.dem.clumps`)."""
+    if shape == "S3":
+        return 1, diameter / 2
+    from .dem.clumps import builtin_template
+
+    t = builtin_template(shape, diameter)
+    return len(t.radii), float(np.min(t.radii))
+
+
+def min_rayleigh_time(cfg: RunConfig) -> float:
+    """Rayleigh time [s] of the smallest sphere element of any grain the run injects."""
+    r = min(_elements(s, d)[1] for st in cfg.injection.stages for d in st.diameters for s in st.shapes)
+    return rayleigh_time(r, cfg.particles.material)
+
+
+@dataclass(frozen=True)
+class DryRun:
+    """What a run will cost, before it runs.
+
+    ``n_grains``: expected grains injected (loading x clean volume / mean grain
+    mass, per stage); ``n_spheres``: their sphere elements; ``dt`` [s] and where it
+    comes from; ``rayleigh_time`` [s] of the smallest element; ``n_steps``;
+    ``particle_steps``: sphere-steps if no grain left the domain (an upper
+    bound: the integral of the spheres present over the steps); ``run_time`` [s]
+    at ``throughput`` sphere-steps/s (DEM only); ``cell_steps`` (fluid cells x
+    fluid steps) when ``n_cells`` is given; ``inlet_volume_fraction`` of the
+    first stage's slurry.
+    """
+
+    n_grains: float
+    n_spheres: float
+    dt: float
+    dt_source: str
+    rayleigh_time: float
+    n_steps: int
+    particle_steps: float
+    throughput: float
+    run_time: float
+    n_cells: int | None
+    cell_steps: float | None
+    clean_rate: float
+    inlet_volume_fraction: float
+
+    def lines(self) -> list[str]:
+        out = [
+            f"grains injected      {self.n_grains:.4g} ({self.n_spheres:.4g} sphere elements)",
+            f"clean-fluid rate     {self.clean_rate:.4g} m³/s; inlet solids fraction {self.inlet_volume_fraction:.4g}",
+            f"dt                   {self.dt:.4g} s ({self.dt_source}; Rayleigh time {self.rayleigh_time:.4g} s)",
+            f"steps                {self.n_steps}",
+            f"particle-steps       {self.particle_steps:.4g} (upper bound: no grain leaves)",
+            f"estimated DEM time   {self.run_time:.4g} s at {self.throughput:.3g} particle-steps/s "
+            "(fluid not included)",
+        ]
+        if self.cell_steps is not None:
+            out.append(f"fluid                {self.n_cells} cells, {self.cell_steps:.4g} cell-steps")
+        return out
+
+
+def dry_run(cfg: RunConfig, *, throughput: float = THROUGHPUT, n_cells: int | None = None) -> DryRun:
+    """Estimate particle count, dt, particle-steps and run time of ``cfg`` (see :class:`DryRun`)."""
+    if not (throughput > 0):
+        raise ValueError(f"throughput = {throughput!r} must be > 0 [particle-steps/s]")
+    rho = cfg.particles.density
+    q = cfg.clean_rate
+    T = cfg.run.duration
+    # the injection timeline at a constant clean rate: grains and spheres injected by each breakpoint
+    t_b, n_b, s_b = [0.0], [0.0], [0.0]
+    t = 0.0
+    r_min = np.inf
+    for st in cfg.injection.stages:
+        if st.duration is not None:
+            length = st.duration
+        elif st.clean_volume is not None:
+            length = st.clean_volume / q if q > 0 else np.inf
+        else:
+            length = np.inf
+        end = min(t + length, T)
+        probs = st.class_number_probabilities(rho)  # (sizes, shapes)
+        per_grain_spheres = 0.0
+        for i, d in enumerate(st.diameters):
+            for j, s in enumerate(st.shapes):
+                n_el, r_el = _elements(s, d)
+                per_grain_spheres += probs[i, j] * n_el
+                r_min = min(r_min, r_el)
+        grains = st.loading * q * max(end - t, 0.0) / st.mean_grain_mass(rho)
+        t_b.append(end)
+        n_b.append(n_b[-1] + grains)
+        s_b.append(s_b[-1] + grains * per_grain_spheres)
+        t = end
+        if t >= T:
+            break
+    if t < T:  # clean fluid after the last stage
+        t_b.append(T)
+        n_b.append(n_b[-1])
+        s_b.append(s_b[-1])
+    t_r = rayleigh_time(r_min, cfg.particles.material)
+    if cfg.run.dt is None:
+        dt = recommended_dt(r_min, cfg.particles.material, cfg.run.max_impact_speed)
+        source = (f"automatic: min(0.2 Rayleigh time, 0.05 Hertz time at {cfg.run.max_impact_speed:g} m/s) "
+                  f"of the smallest element, r = {r_min:.4g} m")
+    else:
+        dt, source = cfg.run.dt, "given in run.dt"
+    n_steps = int(math.ceil(T / dt))
+    # spheres present grow piecewise linearly: the trapezoid rule integrates them exactly
+    sphere_seconds = float(np.sum(0.5 * (np.array(s_b[1:]) + np.array(s_b[:-1])) * np.diff(t_b)))
+    particle_steps = sphere_seconds / dt
+    cell_steps = None
+    if n_cells is not None:
+        cell_steps = float(n_cells) * math.ceil(n_steps / cfg.run.dem_steps_per_fluid_step)
+    phi = check_inlet_loading(cfg.injection.stages[0].loading, rho,
+                              max_volume_fraction=cfg.injection.max_inlet_volume_fraction)
+    return DryRun(n_b[-1], s_b[-1], dt, source, t_r, n_steps, particle_steps, float(throughput),
+                  particle_steps / throughput, n_cells, cell_steps, q, phi)
+
