@@ -18,9 +18,10 @@ Definitions (003 defines none of its metrics; these are ours, every threshold na
   (``|y| <= main_aperture / 2 + wall_margin``, ``0 <= x <= main_length`` widened by the margin),
   else the branch wing whose slab holds it; the junction counts as main. Else -1 (outside).
 - *deposited*: inside a segment, slower than ``criteria.speed`` **and** resting: with ``in_contact``
-  flags, touching anything; without them, connected to the bottom (z = 0) or to
-  a side wall of its segment through a chain of touching slow grains (surfaces
-  closer than ``criteria.contact_gap``), planar mean walls assumed.
+  flags, touching anything; without them, connected to the bottom (z = 0) or
+  (``criteria.wall_support``) to a side wall of its segment through a chain of
+  touching slow grains (surfaces closer than ``criteria.contact_gap``), planar
+  mean walls assumed.
 - *bed height* of a bin: the top ``z + r`` of the highest deposited grain whose
   centre lies in the bin (0 for an empty bin); bins of ``bin_width`` along the
   segment from its start (the inlet for main, the node line for a branch).
@@ -221,10 +222,17 @@ class DepositionCriteria:
         Surfaces closer than this touch (grain–grain, grain–bottom, grain–wall).
         Default 1e-5 m: 1.7 % of a 0.6 mm grain, above the rounding of any
         snapshot, below the gap of grains that are merely near each other.
+    wall_support : bool
+        Whether a slow grain held by a side wall (wedged, bridging a narrow
+        branch, plugging the junction) and the slow grains resting on it count
+        as deposited (default True). False: only grains connected to the bottom.
+        The side walls are the segment's mean planes, so with rough walls pass
+        the DEM's ``in_contact`` flags instead.
     """
 
     speed: float = 0.01
     contact_gap: float = 1e-5
+    wall_support: bool = True
 
     def __post_init__(self):
         _finite_positive("speed", self.speed, "m/s")
@@ -267,7 +275,7 @@ def deposited_mask(position, velocity, radius, layout: FractureLayout, criteria:
         return slow & flags & (coords.segment != OUTSIDE)
     gap = criteria.contact_gap
     root = p[:, 2] - r <= gap  # on the bottom
-    for k, name in enumerate(layout.segments):
+    for k, name in enumerate(layout.segments if criteria.wall_support else ()):
         sel = coords.segment == k
         half = layout.segment_aperture(name) / 2
         root[sel] |= np.abs(coords.across[sel]) + r[sel] >= half - gap  # on a side wall

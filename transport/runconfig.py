@@ -588,11 +588,13 @@ def _outputs_section(t: _Table, duration: float) -> OutputsConfig:
 
 def _metrics_section(t: _Table | None) -> MetricsConfig:
     t = t or _Table({}, "metrics")
-    t.allowed = ("bin_width", "deposit_speed", "contact_gap", "front_min_count", "wall_margin", "dune_window")
+    t.allowed = ("bin_width", "deposit_speed", "contact_gap", "wall_support", "front_min_count", "wall_margin",
+                 "dune_window")
     bw = t.quantity("bin_width", "length", required=True, lo=0)
     crit = DepositionCriteria(t.quantity("deposit_speed", "velocity", DepositionCriteria.speed, lo=0),
                               t.quantity("contact_gap", "length", DepositionCriteria.contact_gap, lo=0,
-                                         lo_open=False))
+                                         lo_open=False),
+                              t.boolean("wall_support", DepositionCriteria.wall_support))
     n = t.integer("front_min_count", 1, lo=1)
     margin = t.quantity("wall_margin", "length", 0.0, lo=0, lo_open=False)
     window = t.quantity("dune_window", "length", None, lo=0)

@@ -112,6 +112,10 @@ def test_deposition_of_a_hand_built_bed():
     assert b2.profile.height.tolist()[2] == pytest.approx(6 * R, rel=1e-15)
     assert b2.front_position == pytest.approx(0.025, rel=1e-12)
     assert b2.covered_fraction == pytest.approx(6 * R * 0.01 / (0.04 * 0.02), rel=1e-14)
+    # without wall support the wall grain (5 mm up, touching nothing else) is not deposited
+    off = deposition(pos, vel, rad, mass, LAYOUT, bin_width=0.01,
+                     criteria=DepositionCriteria(0.01, 1e-6, wall_support=False))
+    assert set(tag[off.deposited]) == {"main", "b1", "b2"} and off["main"].profile.height[7] == 0.0
     d = main.to_dict()
     assert d["n_deposited"] == main.n_deposited and d["bed_height_m"] == main.profile.height.tolist()
 
