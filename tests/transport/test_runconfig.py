@@ -208,3 +208,11 @@ def test_dry_run_of_a_staged_clump_sequence():
     s = 12 * np.cumsum([0.0] + grains)  # spheres at t = 0, 0.5, 1.0, 1.5 s; flat to 2 s
     integral = sum(0.5 * (s[k] + s[k + 1]) * 0.5 for k in range(3)) + s[-1] * 0.5
     assert est.particle_steps == pytest.approx(integral / est.dt, rel=1e-12)
+
+
+def test_paper_scale_example_matches_the_reference_counts():
+    """examples/paper_90deg_jrc31.toml: notes 003 §5.2 count 3.63e5 grains at 0.3 m/s over 18 s (2650 kg/m³);
+    DESIGN.md puts the full-scale run at ~1e12 particle-steps."""
+    est = dry_run(load_config(EXAMPLE.with_name("paper_90deg_jrc31.toml")))
+    assert float(f"{est.n_grains:.3g}") == 3.63e5
+    assert 0.5e12 < est.particle_steps < 2e12
