@@ -2,6 +2,7 @@
 
     transport bench slot-settle [--init DATA] [--n 20000] [--steps 20000] [--threads N]
                                 [--rolling cdt|epsd2] [--dump FILE]
+    transport dry-run CONFIG.toml [--cells N] [--json]
 
 Errors end with exit code 2 and one line on stderr.
 """
@@ -50,7 +51,31 @@ def _parser() -> argparse.ArgumentParser:
                          "tolerance and ok for each; exit 1 if any fails.")
     vd.add_argument("cases", nargs="*", help="case names (default: all)")
     vd.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
+    dr = sub.add_parser("dry-run", help="validate a run config (TOML) and estimate its cost",
+                        description="Read and validate CONFIG.toml (keys: docs/studies.md), then print the grains it "
+                        "injects, the DEM step and where it comes from, the steps, the particle-steps (an upper bound: "
+                        "no grain leaves) and the DEM time at 9e6 particle-steps/s. The simulation loop that will run "
+                        "the config is not written yet.")
+    dr.add_argument("config", help="run configuration, .toml")
+    dr.add_argument("--cells", type=int, default=None, help="fluid cells, to report cell-steps (default: not reported)")
+    dr.add_argument("--json", action="store_true", help="print the estimate as one JSON object")
     return p
+
+
+def _dry_run(args) -> int:
+    import dataclasses
+    import json
+
+    from .runconfig import dry_run, load_config
+
+    if args.cells is not None and args.cells < 1:
+        raise ValueError(f"--cells {args.cells} must be >= 1")
+    est = dry_run(load_config(args.config), n_cells=args.cells)
+    if args.json:
+        print(json.dumps(dataclasses.asdict(est)))
+    else:
+        print("\n".join(est.lines()))
+    return 0
 
 
 def _verify_dem(args) -> int:
@@ -136,6 +161,8 @@ def main(argv=None) -> int:
             return _bench_slot_settle(args)
         if args.command == "verify" and args.what == "dem":
             return _verify_dem(args)
+        if args.command == "dry-run":
+            return _dry_run(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -216,3 +216,18 @@ def test_paper_scale_example_matches_the_reference_counts():
     est = dry_run(load_config(EXAMPLE.with_name("paper_90deg_jrc31.toml")))
     assert float(f"{est.n_grains:.3g}") == 3.63e5
     assert 0.5e12 < est.particle_steps < 2e12
+
+
+def test_cli_dry_run(capsys, tmp_path):
+    import json
+
+    from transport.cli import main
+
+    assert main(["dry-run", str(EXAMPLE), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["n_grains"] == pytest.approx(dry_run(load_config(EXAMPLE)).n_grains, rel=1e-15)
+    bad = tmp_path / "bad.toml"
+    bad.write_text(EXAMPLE.read_text().replace('density = "2650 kg/m3"', 'density = "2650 kg"'))
+    assert main(["dry-run", str(bad)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("transport dry-run: error: particles.density = '2650 kg' has unit 'kg'") and "\n" not in err
