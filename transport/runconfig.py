@@ -37,7 +37,7 @@ from .injection import (
     build_sequence,
     check_inlet_loading,
 )
-from .metrics import DepositionCriteria
+from .metrics import DepositionCriteria, FractureLayout
 
 __all__ = [
     "UNITS",
@@ -370,6 +370,22 @@ class RunConfig:
     def shapes(self) -> tuple:
         return tuple(n for n in SHAPES if any(n in s.shapes for s in self.injection.stages))
 
+    def layout(self) -> FractureLayout:
+        """The segment layout for the metrics: from the fracture block, or from the mesh's roughfrac
+        ``summary.json``; ``metrics.wall_margin`` as its margin."""
+        margin = self.metrics.wall_margin
+        if isinstance(self.geometry, FractureGeometry):
+            return FractureLayout(**self.geometry.spec_fields(), wall_margin=margin)
+        if self.geometry.summary is None:
+            raise ValueError("the segment metrics need the fracture layout: give geometry.mesh.summary "
+                             "(roughfrac's summary.json)")
+        import json
+
+        spec = json.loads(self.geometry.summary.read_text(encoding="utf-8")).get("spec")
+        if not isinstance(spec, dict):
+            raise ValueError(f"geometry.mesh.summary = {str(self.geometry.summary)!r} has no 'spec' table")
+        return FractureLayout.from_spec(spec, wall_margin=margin)
+
 
 def _run_section(t: _Table) -> RunControl:
     t.allowed = ("duration", "seed", "dt", "max_impact_speed", "dem_steps_per_fluid_step")
@@ -410,7 +426,7 @@ def _fracture_section(t: _Table) -> FractureGeometry:
         raise ValueError(f"{t.key('jrc')} / {t.key('corr_length')} are for walls = 'gaussian', not {walls!r}")
     rms = t.quantity("rms", "length", None, lo=0)
     mated = t.boolean("mated", True)
-    shear = t.quantity("shear", "length", 0.0, lo=0, lo_open=False)
+    shear = t.quantity("shear", "length", 0.0)
     spacing = t.quantity("spacing", "length", 5e-4, lo=0, hi=min(w, wb) if lb > 0 else w)
     mesh = t.choice("mesh", ("tet", "layered"), "tet")
     if mesh == "layered" and lb > 0:

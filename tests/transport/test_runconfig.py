@@ -231,3 +231,25 @@ def test_cli_dry_run(capsys, tmp_path):
     assert main(["dry-run", str(bad)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith("transport dry-run: error: particles.density = '2650 kg' has unit 'kg'") and "\n" not in err
+
+
+def test_layout_for_the_metrics(tmp_path):
+    lay = load_config(EXAMPLE).layout()
+    assert (lay.main_length, lay.height, lay.branch_length, lay.segments) == (0.1, 0.02, 0.08,
+                                                                               ("main", "branch_1", "branch_2"))
+    assert lay.wall_margin == pytest.approx(8e-4, rel=1e-15)
+    # from a roughfrac summary.json (the fields of FractureSpec, perforation off)
+    import json
+
+    from roughfrac.solids import FractureSpec
+
+    (tmp_path / "f.msh").write_text("")
+    spec = FractureSpec(main_length=0.1, height=0.02, branch_length=0.04, angle_deg=45.0, layout="t")
+    (tmp_path / "summary.json").write_text(json.dumps({"spec": spec.__dict__}))
+    data = _with({}, remove=["geometry.fracture"])
+    data["geometry"]["mesh"] = {"msh": "f.msh", "inlet_area": "40 mm2", "summary": "summary.json"}
+    lay = parse_config(data, base_dir=tmp_path).layout()
+    assert (lay.angle_deg, lay.layout, lay.segments) == (45.0, "t", ("main", "branch_1"))
+    data["geometry"]["mesh"].pop("summary")
+    with pytest.raises(ValueError, match="give geometry.mesh.summary"):
+        parse_config(data, base_dir=tmp_path).layout()
