@@ -66,7 +66,8 @@ def _dry_run(args) -> int:
     import dataclasses
     import json
 
-    from .runconfig import dry_run, load_config
+    from .estimate import dry_run
+    from .runconfig import load_config
 
     if args.cells is not None and args.cells < 1:
         raise ValueError(f"--cells {args.cells} must be >= 1")

@@ -12,35 +12,22 @@ Dimensional values are a number in SI units or a string ``"value unit"``
 (``"0.84 lb/gal"``, pounds added per gallon of clean fluid, or ``"100 kg/m3"``).
 Unknown keys, units of the wrong kind and values out of range raise
 ``ValueError`` naming the key path (``particles.density``), the value and the
-allowed range or units.
+allowed range or units. The cost estimate of a config is :func:`transport.estimate.dry_run`.
 """
 
 from __future__ import annotations
 
-import functools
-import math
-import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
-
-from .config import Material, rayleigh_time, recommended_dt
-from .injection import (
-    PPG,
-    RSA_JAMMING_FRACTION,
-    SEQUENCES,
-    SHAPES,
-    US_GALLON,
-    Stage,
-    build_sequence,
-    check_inlet_loading,
-)
+from .config import Material
+from .estimate import min_rayleigh_time
+from .injection import RSA_JAMMING_FRACTION, SEQUENCES, SHAPES, Stage, build_sequence, check_inlet_loading
 from .metrics import DepositionCriteria, FractureLayout
+from .units import in_range, quantity
 
 __all__ = [
-    "UNITS",
     "WALL_KINDS",
     "RunControl",
     "FractureGeometry",
@@ -53,33 +40,11 @@ __all__ = [
     "RunConfig",
     "load_config",
     "parse_config",
-    "DryRun",
-    "dry_run",
-    "min_rayleigh_time",
-    "THROUGHPUT",
 ]
 
-_BBL = 42 * US_GALLON  # m³, the oil barrel (42 US gallons, exact)
-UNITS = {
-    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6},
-    "area": {"m2": 1.0, "m^2": 1.0, "cm2": 1e-4, "mm2": 1e-6},
-    "volume": {"m3": 1.0, "m^3": 1.0, "L": 1e-3, "gal": US_GALLON, "bbl": _BBL},
-    "time": {"s": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "min": 60.0},
-    "velocity": {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3},
-    "rate": {"m3/s": 1.0, "m^3/s": 1.0, "L/s": 1e-3, "L/min": 1e-3 / 60, "bbl/min": _BBL / 60},
-    "density": {"kg/m3": 1.0, "kg/m^3": 1.0, "g/cm3": 1e3, "g/cm^3": 1e3},
-    "viscosity": {"Pa s": 1.0, "Pa.s": 1.0, "mPa s": 1e-3, "mPa.s": 1e-3, "cP": 1e-3},
-    "pressure": {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9},
-    # pounds of proppant added per US gallon of clean fluid ("ppa"), or kg per m³ of clean fluid
-    "loading": {"lb/gal": PPG, "ppa": PPG, "kg/m3": 1.0, "kg/m^3": 1.0},
-}
-SI = {"length": "m", "area": "m²", "volume": "m³", "time": "s", "velocity": "m/s", "rate": "m³/s",
-      "density": "kg/m³", "viscosity": "Pa s", "pressure": "Pa", "loading": "kg/m³"}
 # roughfrac.walls.WALL_KINDS, repeated (transport does not import roughfrac; a test compares them)
 WALL_KINDS = ("gaussian", "planar", "pyramid-horizontal", "pyramid-vertical", "pyramid-checkerboard", "pyramid-random")
 JRC_MAX = 85.2671  # the Xie–Pariseau coefficient: JRC = 85.2671 (D - 1)^0.5679 reaches it at D = 2
-THROUGHPUT = 9e6  # sphere-steps per second: the DEM's measured speed on 2 cores (DESIGN.md, 8.5e6), rounded
-_NUMBER = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(.*?)\s*$")
 
 
 class _Table:
@@ -120,7 +85,7 @@ class _Table:
         value = self.raw(name, default, required=required)
         if value is None:
             return None
-        return _quantity(self.key(name), value, dimension, lo, hi, lo_open, hi_open, unit_required)
+        return quantity(self.key(name), value, dimension, lo, hi, lo_open, hi_open, unit_required)
 
     def number(self, name, default=None, *, required=False, lo=None, hi=None, lo_open=False, hi_open=False):
         value = self.raw(name, default, required=required)
@@ -128,7 +93,7 @@ class _Table:
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ValueError(f"{self.key(name)} = {value!r} must be a number")
-        return _range(self.key(name), float(value), lo, hi, lo_open, hi_open, "")
+        return in_range(self.key(name), float(value), lo, hi, lo_open, hi_open, "")
 
     def integer(self, name, default=None, *, required=False, lo=None):
         value = self.raw(name, default, required=required)
@@ -163,54 +128,8 @@ class _Table:
         return value
 
 
-def _range(key, value, lo, hi, lo_open, hi_open, unit, shown=None):
-    if not math.isfinite(value):
-        raise ValueError(f"{key} = {shown if shown is not None else value!r} must be a finite number")
-    bad_lo = lo is not None and (value <= lo if lo_open else value < lo)
-    bad_hi = hi is not None and (value >= hi if hi_open else value > hi)
-    if bad_lo or bad_hi:
-        left = "(" if lo_open or lo is None else "["
-        right = ")" if hi_open or hi is None else "]"
-        rng = f"{left}{'-inf' if lo is None else f'{lo:g}'}, {'inf' if hi is None else f'{hi:g}'}{right}"
-        raise ValueError(f"{key} = {shown if shown is not None else value!r} must lie in {rng}"
-                         f"{' ' + unit if unit else ''}")
-    return value
-
-
-def _quantity(key, value, dimension, lo=None, hi=None, lo_open=True, hi_open=False, unit_required=False):
-    units = UNITS[dimension]
-    allowed = ", ".join(units)
-    if isinstance(value, bool):
-        raise ValueError(f"{key} = {value!r} must be a number [{SI[dimension]}] or a string 'value unit' "
-                         f"with unit among {allowed}")
-    if isinstance(value, (int, float)):
-        if unit_required:
-            raise ValueError(f"{key} = {value!r} needs its unit, e.g. '{value} {next(iter(units))}'; "
-                             f"units: {allowed}")
-        si = float(value)
-    elif isinstance(value, str):
-        m = _NUMBER.match(value)
-        if not m:
-            raise ValueError(f"{key} = {value!r} is not 'value unit' (e.g. '1.5 {next(iter(units))}')")
-        number, unit = float(m.group(1)), m.group(2)
-        if unit == "":
-            if unit_required:
-                raise ValueError(f"{key} = {value!r} needs its unit; units: {allowed}")
-            si = number
-        elif unit not in units:
-            kind = next((d for d, u in UNITS.items() if unit in u), None)
-            what = f" (a {kind} unit)" if kind else ""
-            raise ValueError(f"{key} = {value!r} has unit {unit!r}{what}; a {dimension} takes {allowed}")
-        else:
-            si = number * units[unit]
-    else:
-        raise ValueError(f"{key} = {value!r} must be a number [{SI[dimension]}] or a string 'value unit'")
-    return _range(key, si, lo, hi, lo_open, hi_open, SI[dimension],
-                  shown=value if isinstance(value, str) else None)
-
-
-def _quantities(key, values, dimension, **kw):
-    return tuple(_quantity(f"{key}[{i}]", v, dimension, **kw) for i, v in enumerate(values))
+def quantities(key, values, dimension, **kw):
+    return tuple(quantity(f"{key}[{i}]", v, dimension, **kw) for i, v in enumerate(values))
 
 
 @dataclass(frozen=True)
@@ -393,7 +312,7 @@ def _run_section(t: _Table) -> RunControl:
     seed = t.integer("seed", required=True, lo=0)
     dt = t.raw("dt", "auto")
     if dt != "auto":
-        dt = _quantity(t.key("dt"), dt, "time", lo=0, hi=duration)
+        dt = quantity(t.key("dt"), dt, "time", lo=0, hi=duration)
     else:
         dt = None
     v = t.quantity("max_impact_speed", "velocity", 1.0, lo=0)
@@ -535,7 +454,7 @@ def _stage(t: _Table, loading: float, particles: ParticlesConfig, aperture: floa
                  "name")
     d = t.list("diameters", None)
     keys = [f"{t.key('diameters')}[{i}]" for i in range(len(d))] if d is not None else ["particles.diameter"]
-    d = (particles.diameter,) if d is None else _quantities(t.key("diameters"), d, "length", lo=0)
+    d = (particles.diameter,) if d is None else quantities(t.key("diameters"), d, "length", lo=0)
     w = t.list("size_fractions", [1.0 / len(d)] * len(d))
     shapes, sf = _shape_mix(t, "shapes", "shape_fractions", particles.shapes, particles.shape_fractions)
     _check_fits(keys, d, shapes, aperture)
@@ -555,7 +474,7 @@ def _injection_section(t: _Table, particles: ParticlesConfig, duration: float,
     t.allowed = ("loading", "sequence", "diameters", "size_fractions", "duration", "clean_volume", "stages",
                  "max_inlet_volume_fraction")
     given = t.raw("loading", required=True)
-    c = _quantity(t.key("loading"), given, "loading", lo=0, lo_open=False, unit_required=True)
+    c = quantity(t.key("loading"), given, "loading", lo=0, lo_open=False, unit_required=True)
     mx = t.number("max_inlet_volume_fraction", RSA_JAMMING_FRACTION, lo=0, hi=RSA_JAMMING_FRACTION, lo_open=True)
     if t.has("stages"):
         for k in ("sequence", "diameters", "size_fractions", "duration", "clean_volume"):
@@ -569,7 +488,7 @@ def _injection_section(t: _Table, particles: ParticlesConfig, duration: float,
         seq = t.choice("sequence", SEQUENCES, "mixed")
         d = t.list("diameters", None)
         keys = [f"{t.key('diameters')}[{i}]" for i in range(len(d))] if d is not None else ["particles.diameter"]
-        d = (particles.diameter,) if d is None else _quantities(t.key("diameters"), d, "length", lo=0)
+        d = (particles.diameter,) if d is None else quantities(t.key("diameters"), d, "length", lo=0)
         _check_fits(keys, d, particles.shapes, aperture)
         w = t.list("size_fractions", None)
         dur = t.quantity("duration", "time", None, lo=0, hi=duration)
@@ -660,125 +579,3 @@ def load_config(path) -> RunConfig:
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML: {exc}") from None
     return parse_config(data, path.parent, path.resolve())
-
-
-# -- dry run -----------------------------------------------------------------------------------------------
-
-
-@functools.lru_cache(maxsize=64)
-def _elements(shape: str, diameter: float):
-    """Sphere elements of a built-in grain: their count and the smallest radius [m] (S3: one sphere of
-    radius d/2; S1, S2: the clump template of :mod:`transport.dem.clumps`)."""
-    if shape == "S3":
-        return 1, diameter / 2
-    from .dem.clumps import builtin_template
-
-    t = builtin_template(shape, diameter)
-    return len(t.radii), float(np.min(t.radii))
-
-
-def min_rayleigh_time(cfg: RunConfig) -> float:
-    """Rayleigh time [s] of the smallest sphere element of any grain the run injects."""
-    r = min(_elements(s, d)[1] for st in cfg.injection.stages for d in st.diameters for s in st.shapes)
-    return rayleigh_time(r, cfg.particles.material)
-
-
-@dataclass(frozen=True)
-class DryRun:
-    """What a run will cost, before it runs.
-
-    ``n_grains``: expected grains injected (loading x clean volume / mean grain
-    mass, per stage); ``n_spheres``: their sphere elements; ``dt`` [s] and where it
-    comes from; ``rayleigh_time`` [s] of the smallest element; ``n_steps``;
-    ``particle_steps``: sphere-steps if no grain left the domain (an upper
-    bound: the integral of the spheres present over the steps); ``run_time`` [s]
-    at ``throughput`` sphere-steps/s (DEM only); ``cell_steps`` (fluid cells x
-    fluid steps) when ``n_cells`` is given; ``inlet_volume_fraction`` of the
-    first stage's slurry.
-    """
-
-    n_grains: float
-    n_spheres: float
-    dt: float
-    dt_source: str
-    rayleigh_time: float
-    n_steps: int
-    particle_steps: float
-    throughput: float
-    run_time: float
-    n_cells: int | None
-    cell_steps: float | None
-    clean_rate: float
-    inlet_volume_fraction: float
-
-    def lines(self) -> list[str]:
-        out = [
-            f"grains injected      {self.n_grains:.4g} ({self.n_spheres:.4g} sphere elements)",
-            f"clean-fluid rate     {self.clean_rate:.4g} m³/s; inlet solids fraction {self.inlet_volume_fraction:.4g}",
-            f"dt                   {self.dt:.4g} s ({self.dt_source}; Rayleigh time {self.rayleigh_time:.4g} s)",
-            f"steps                {self.n_steps}",
-            f"particle-steps       {self.particle_steps:.4g} (upper bound: no grain leaves)",
-            f"estimated DEM time   {self.run_time:.4g} s at {self.throughput:.3g} particle-steps/s "
-            "(fluid not included)",
-        ]
-        if self.cell_steps is not None:
-            out.append(f"fluid                {self.n_cells} cells, {self.cell_steps:.4g} cell-steps")
-        return out
-
-
-def dry_run(cfg: RunConfig, *, throughput: float = THROUGHPUT, n_cells: int | None = None) -> DryRun:
-    """Estimate particle count, dt, particle-steps and run time of ``cfg`` (see :class:`DryRun`)."""
-    if not (throughput > 0):
-        raise ValueError(f"throughput = {throughput!r} must be > 0 [particle-steps/s]")
-    rho = cfg.particles.density
-    q = cfg.clean_rate
-    T = cfg.run.duration
-    # the injection timeline at a constant clean rate: grains and spheres injected by each breakpoint
-    t_b, n_b, s_b = [0.0], [0.0], [0.0]
-    t = 0.0
-    r_min = np.inf
-    for st in cfg.injection.stages:
-        if st.duration is not None:
-            length = st.duration
-        elif st.clean_volume is not None:
-            length = st.clean_volume / q if q > 0 else np.inf
-        else:
-            length = np.inf
-        end = min(t + length, T)
-        probs = st.class_number_probabilities(rho)  # (sizes, shapes)
-        per_grain_spheres = 0.0
-        for i, d in enumerate(st.diameters):
-            for j, s in enumerate(st.shapes):
-                n_el, r_el = _elements(s, d)
-                per_grain_spheres += probs[i, j] * n_el
-                r_min = min(r_min, r_el)
-        grains = st.loading * q * max(end - t, 0.0) / st.mean_grain_mass(rho)
-        t_b.append(end)
-        n_b.append(n_b[-1] + grains)
-        s_b.append(s_b[-1] + grains * per_grain_spheres)
-        t = end
-        if t >= T:
-            break
-    if t < T:  # clean fluid after the last stage
-        t_b.append(T)
-        n_b.append(n_b[-1])
-        s_b.append(s_b[-1])
-    t_r = rayleigh_time(r_min, cfg.particles.material)
-    if cfg.run.dt is None:
-        dt = recommended_dt(r_min, cfg.particles.material, cfg.run.max_impact_speed)
-        source = (f"automatic: min(0.2 Rayleigh time, 0.05 Hertz time at {cfg.run.max_impact_speed:g} m/s) "
-                  f"of the smallest element, r = {r_min:.4g} m")
-    else:
-        dt, source = cfg.run.dt, "given in run.dt"
-    n_steps = int(math.ceil(T / dt))
-    # spheres present grow piecewise linearly: the trapezoid rule integrates them exactly
-    sphere_seconds = float(np.sum(0.5 * (np.array(s_b[1:]) + np.array(s_b[:-1])) * np.diff(t_b)))
-    particle_steps = sphere_seconds / dt
-    cell_steps = None
-    if n_cells is not None:
-        cell_steps = float(n_cells) * math.ceil(n_steps / cfg.run.dem_steps_per_fluid_step)
-    phi = check_inlet_loading(cfg.injection.stages[0].loading, rho,
-                              max_volume_fraction=cfg.injection.max_inlet_volume_fraction)
-    return DryRun(n_b[-1], s_b[-1], dt, source, t_r, n_steps, particle_steps, float(throughput),
-                  particle_steps / throughput, n_cells, cell_steps, q, phi)
-

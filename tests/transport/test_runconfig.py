@@ -10,15 +10,8 @@ import pytest
 
 from transport.config import Material, rayleigh_time, recommended_dt
 from transport.injection import PPG, US_GALLON, grain_mass
-from transport.runconfig import (
-    THROUGHPUT,
-    WALL_KINDS,
-    FractureGeometry,
-    MeshGeometry,
-    dry_run,
-    load_config,
-    parse_config,
-)
+from transport.estimate import THROUGHPUT, dry_run
+from transport.runconfig import WALL_KINDS, FractureGeometry, MeshGeometry, load_config, parse_config
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "quick_90deg_jrc31.toml"
 BASE = tomllib.loads(EXAMPLE.read_text())
