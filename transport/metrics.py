@@ -446,17 +446,22 @@ class SegmentDeposition:
         return self.profile.max_height
 
     def to_dict(self) -> dict:
-        """Plain numbers (for ``metrics.json``)."""
+        """Plain numbers (for ``metrics.json``); an undefined number (nan: no bed, no fit) is None."""
         return {
             "segment": self.segment, "length_m": self.length, "n_present": self.n_present,
             "n_deposited": self.n_deposited, "mass_present_kg": self.mass_present,
             "mass_deposited_kg": self.mass_deposited, "max_height_m": self.max_height,
-            "max_height_at_m": self.profile.max_height_at, "covered_area_m2": self.covered_area,
-            "covered_fraction": self.covered_fraction, "front_position_m": self.front_position,
-            "dune_angle_deg": self.dune.angle_deg, "dune_fit": [self.dune.fit_start, self.dune.fit_end],
-            "dune_fit_bins": self.dune.n_bins, "dune_fit_r2": self.dune.r2,
+            "max_height_at_m": _num(self.profile.max_height_at), "covered_area_m2": self.covered_area,
+            "covered_fraction": self.covered_fraction, "front_position_m": _num(self.front_position),
+            "dune_angle_deg": _num(self.dune.angle_deg), "dune_fit_m": [_num(self.dune.fit_start),
+                                                                        _num(self.dune.fit_end)],
+            "dune_fit_bins": self.dune.n_bins, "dune_fit_r2": _num(self.dune.r2),
             "bin_edges_m": self.profile.bin_edges.tolist(), "bed_height_m": self.profile.height.tolist(),
         }
+
+
+def _num(x: float):
+    return None if not np.isfinite(x) else float(x)
 
 
 @dataclass(frozen=True)
@@ -469,6 +474,13 @@ class Deposition:
     criteria: DepositionCriteria
     bin_width: float
     n_outside: int
+
+    def to_dict(self) -> dict:
+        """Plain numbers for ``metrics.json``: the thresholds used and each segment's metrics."""
+        return {"deposit_speed_m_s": self.criteria.speed, "contact_gap_m": self.criteria.contact_gap,
+                "wall_support": self.criteria.wall_support, "bin_width_m": self.bin_width,
+                "n_deposited": int(self.deposited.sum()), "n_outside": self.n_outside,
+                "segments": {s.segment: s.to_dict() for s in self.segments}}
 
     def __getitem__(self, name: str) -> SegmentDeposition:
         for s in self.segments:

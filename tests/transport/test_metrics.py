@@ -118,6 +118,11 @@ def test_deposition_of_a_hand_built_bed():
     assert set(tag[off.deposited]) == {"main", "b1", "b2"} and off["main"].profile.height[7] == 0.0
     d = main.to_dict()
     assert d["n_deposited"] == main.n_deposited and d["bed_height_m"] == main.profile.height.tolist()
+    import json
+
+    back = json.loads(json.dumps(dep.to_dict(), allow_nan=False))  # plain numbers only, strict JSON
+    assert back["segments"]["branch_2"]["front_position_m"] == b2.front_position
+    assert back["n_deposited"] == len(expect) and back["deposit_speed_m_s"] == 0.01
 
 
 def test_front_needs_min_count_and_contact_flags_replace_geometry():
