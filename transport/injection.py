@@ -255,9 +255,9 @@ def build_sequence(kind: str, diameters, *, loading: float, duration: float | No
     (default equal mass fractions); ``"small_to_large"`` (S:M:L) and
     ``"large_to_small"`` (L:M:S): one stage per size, in that order, each a
     ``size_fraction`` share of the total duration or clean volume (default equal
-    shares), so all three sequences inject the same mass of each size. The
-    total is ``duration`` [s] or ``clean_volume`` [m³]; neither makes the (last)
-    stage open-ended (a staged sequence then needs a total to split).
+    shares), so over the same total all three inject the same mass of each
+    size. The total is ``duration`` [s] or ``clean_volume`` [m³]; a mixed
+    sequence without either is open-ended, a staged one needs a total to split.
     """
     if kind not in SEQUENCES:
         raise ValueError(f"sequence = {kind!r} must be one of {SEQUENCES}")
