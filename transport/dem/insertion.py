@@ -49,7 +49,7 @@ class _Hash:
         return True
 
 
-def random_fill(lo, hi, radii, *, rng: np.random.Generator, max_attempts: int = 200) -> np.ndarray:
+def random_fill(lo, hi, radii, *, rng: np.random.Generator, max_attempts: int = 5000) -> np.ndarray:
     """Centres of non-overlapping spheres (or bounding spheres of clumps) inside the box ``[lo, hi]``.
 
     Parameters

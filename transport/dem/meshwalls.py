@@ -80,6 +80,29 @@ class TriangleWalls:
         return cls(np.concatenate([m.vertices for m in meshes]),
                    np.concatenate([m.faces + o for m, o in zip(meshes, offsets)]))
 
+    def contains(self, points, *, chunk: int = 64) -> np.ndarray:
+        """Whether each point lies inside the closed surface (generalised winding number > 1/2).
+
+        The winding number is the solid angle the triangles subtend at the point over 4 pi
+        (Van Oosterom & Strackee 1983 for one triangle); exact for a closed, consistently
+        oriented surface, whichever way it is oriented.
+        """
+        p = np.asarray(points, float).reshape(-1, 3)
+        a = self.vertices[self.faces[:, 0]]
+        b = self.vertices[self.faces[:, 1]]
+        c = self.vertices[self.faces[:, 2]]
+        out = np.empty(len(p), bool)
+        for s in range(0, len(p), chunk):
+            q = p[s:s + chunk, None, :]
+            ra, rb, rc = a - q, b - q, c - q
+            la, lb, lc = (np.linalg.norm(x, axis=-1) for x in (ra, rb, rc))
+            num = np.einsum("ijk,ijk->ij", ra, np.cross(rb, rc))
+            den = (la * lb * lc + np.einsum("ijk,ijk->ij", ra, rb) * lc + np.einsum("ijk,ijk->ij", rb, rc) * la
+                   + np.einsum("ijk,ijk->ij", rc, ra) * lb)
+            w = np.sum(2.0 * np.arctan2(num, den), axis=1) / (4.0 * np.pi)
+            out[s:s + chunk] = np.abs(w) > 0.5
+        return out
+
     def open_edges(self) -> int:
         """Edges used by one triangle only (0 for a closed surface)."""
         return int(np.sum(np.bincount(self.tri_edges.ravel(), minlength=self.edge_vertices.shape[0]) == 1))
