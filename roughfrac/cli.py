@@ -115,6 +115,11 @@ def _build_parser() -> argparse.ArgumentParser:
     f.add_argument("--cell-size", type=_positive("cell-size"), default=None,
                    help="target tetrahedron size [m]; the walls are resampled to it for the volume mesh "
                         "(default 2e-3, pyramid walls: the wall spacing); the STL keeps the wall spacing")
+    f.add_argument("--midsurface", action="store_true",
+                   help="also write the mid-surface network (quads with cell data aperture, mid_offset; line groups "
+                        "inlet, outlet_*, junction) as midsurface.msh and midsurface.vtu, for gap-averaged flow")
+    f.add_argument("--midsurface-size", type=_positive("midsurface-size"), default=None,
+                   help="largest mid-surface quad side [m] (default: --cell-size, else max(wall spacing, 2e-3))")
     f.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     f.add_argument("-o", "--output", default="fracture", help="output folder (default ./fracture)")
     f.add_argument("--png", default=None, help="also render the walls to a PNG")
@@ -328,8 +333,17 @@ def _cmd_fracture(args) -> int:
         step = 1 if walls.startswith("pyramid") else max(1, int(round(cell / args.spacing)))
         volume_mesh = layered_segment_mesh(built["main"].subsampled(step), args.layers)
         extra["mesh"].update(layers=args.layers, wall_step=step, in_plane_size=step * args.spacing)
+    midsurface = None
+    if args.midsurface:
+        from .midsurface import build_midsurface
+
+        size = args.midsurface_size or args.cell_size or max(args.spacing, 2e-3)
+        say(f"mid-surface network (cell size {size:g} m)")
+        midsurface = build_midsurface(fracture, cell_size=size)
+    elif args.midsurface_size is not None:
+        raise CliError("--midsurface-size needs --midsurface")
     say(f"writing {out}/")
-    summary = write_fracture(fracture, out, volume_mesh=volume_mesh, extra=extra)
+    summary = write_fracture(fracture, out, volume_mesh=volume_mesh, midsurface=midsurface, extra=extra)
     if args.png:
         from .plot import plot_walls
 

@@ -1,5 +1,5 @@
 """Write a fracture's files: ``fracture.stl``, ``<patch>.stl``, ``aperture_<segment>.npz``,
-``fracture.msh``, ``summary.json``.
+``fracture.msh``, ``midsurface.msh`` / ``midsurface.vtu`` (optional), ``summary.json``.
 
 Everything is computed before the first file is written, and every file is
 written atomically, so a failure leaves no half-written file.
@@ -37,10 +37,10 @@ def _plain(value):
 
 _OUTPUT_FILES = {"fracture.stl", "fracture.msh", "summary.json", "inlet.stl", "outlet_main.stl",
                  "outlet_branch_1.stl", "outlet_branch_2.stl", "wall_main.stl", "wall_branch.stl",
-                 "aperture_main.npz", "aperture_branch.npz"}
+                 "aperture_main.npz", "aperture_branch.npz", "midsurface.msh", "midsurface.vtu"}
 
 
-def write_fracture(fracture, folder, *, volume_mesh=None, extra: dict | None = None) -> dict:
+def write_fracture(fracture, folder, *, volume_mesh=None, midsurface=None, extra: dict | None = None) -> dict:
     """Write the fracture's files into ``folder`` (created if missing); return the summary.
 
     Parameters
@@ -49,6 +49,8 @@ def write_fracture(fracture, folder, *, volume_mesh=None, extra: dict | None = N
     folder : path
     volume_mesh : roughfrac.io.gmsh.VolumeMesh, optional
         Written as ``fracture.msh`` when given.
+    midsurface : roughfrac.midsurface.MidSurface, optional
+        Written as ``midsurface.msh`` and ``midsurface.vtu`` when given.
     extra : dict, optional
         More entries for ``summary.json`` (how the volume mesh was made, ...).
     """
@@ -64,6 +66,9 @@ def write_fracture(fracture, folder, *, volume_mesh=None, extra: dict | None = N
         files.append("fracture.msh")
         summary["n_cells"] = int(volume_mesh.n_cells)
         summary["mesh_volume"] = float(volume_mesh.volume())
+    if midsurface is not None:
+        files += ["midsurface.msh", "midsurface.vtu"]
+        summary["midsurface"] = midsurface.summary()
     files.append("summary.json")
     summary["files"] = files
     text = json.dumps(_plain(summary), indent=2)
@@ -88,6 +93,11 @@ def write_fracture(fracture, folder, *, volume_mesh=None, extra: dict | None = N
                 from roughfrac.io.gmsh import write_msh
 
                 write_msh(volume_mesh, stage / "fracture.msh")
+        if midsurface is not None:
+            from roughfrac.io.midsurface import write_midsurface_msh, write_midsurface_vtu
+
+            write_midsurface_msh(midsurface, stage / "midsurface.msh")
+            write_midsurface_vtu(midsurface, stage / "midsurface.vtu")
         (stage / "summary.json").write_text(text)
         folder.mkdir(exist_ok=True)
         # outputs of an earlier run into the same folder that this run does not make (a patch
