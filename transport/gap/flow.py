@@ -1,0 +1,450 @@
+"""Gap-averaged flow on a mid-surface network: steady local cubic law and transient momentum with inertia.
+
+Equations (per unit area of mid-surface; ``ū`` the gap-averaged fluid velocity
+in the plane of the surface, ``b`` the local aperture, ``α`` the fluid volume
+fraction, ``f_p`` the momentum source from the particles per unit gap volume):
+
+    ∂(α b)/∂t + ∇·(α b ū) = 0                                                   (continuity)
+    ρ [∂ū/∂t + (6/5) ū·∇ū] = -∇p - 12 μ ū / b² + f_p / α                         (momentum)
+
+the second being the conservative gap-averaged momentum
+``ρ [∂(α b ū)/∂t + (6/5) ∇·(α b ū ū)] = -α b ∇p - α 12 μ ū / b + b f_p`` divided
+by ``α b`` with continuity (Gondret & Rabaud 1997, Phys. Fluids 9, 3267, for the
+6/5 factor and the friction; the wall friction acts on the fluid fraction of
+the gap). Steady and without inertia it is the local cubic law (Reynolds
+equation) ``∇·(α T ∇p) = 0``, ``T = b³ / (12 μ)`` (Zimmerman & Bodvarsson 1996).
+``p`` is the pressure less the hydrostatic part (gravity does not appear).
+
+Discretisation (:mod:`transport.gap.mesh` builds the graph): the unknowns are
+the normal velocity ``u_k`` of every link (a C-grid, as in the semi-implicit
+unstructured shallow-water schemes of Casulli & Walters 2000, Int. J. Numer.
+Meth. Fluids 32, 331) and the pressure of every cell and junction node. A
+link's steady conductance is the series cubic-law resistance of its two
+half-cells, ``G = l / (d_a / T_a + d_b / T_b)``, and its friction coefficient
+``κ = b l / (d G)`` (``= 12 μ / b²`` for a uniform aperture), so the steady
+state of the momentum equation is exactly the two-point cubic law. Friction
+and pressure are implicit, advection (first-order upwind, advective form, the
+6/5 factor) and the particle source explicit. Continuity is solved exactly
+(sparse direct solver) at every cell and junction node: a junction node has
+no storage, so the fluxes of the 3 or 4 cells that meet there sum to zero.
+
+Valid for: laminar flow with a parabolic profile across the gap (gap Reynolds
+number ``ρ ū b / μ`` up to O(10³) is fine for the profile in a smooth slot; the
+in-plane inertia is the 6/5-weighted convection), walls that vary slowly over a
+few apertures (the local cubic law overpredicts the flow of rough walls whose
+aperture changes over lengths comparable to the aperture), cells much larger
+than the aperture and orthogonal two-point geometry (rectangles, the quads of
+the mid-surface export; skewed triangles lose consistency).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .laws import PROFILE_FACTOR, friction_coefficient, parabolic_velocity, transmissivity, wall_shear_stress
+from .mesh import GapMesh
+
+__all__ = ["Velocity", "Pressure", "GapFlow", "StepInfo"]
+
+_INTERIOR, _JUNCTION, _PRESSURE, _VELOCITY = 0, 1, 2, 3
+
+
+@dataclass(frozen=True)
+class Velocity:
+    """Velocity inlet: gap-averaged speed ``value`` [m/s] *into* the domain (scalar, or one per edge of the group)."""
+
+    value: object
+
+
+@dataclass(frozen=True)
+class Pressure:
+    """Pressure outlet (or inlet): ``value`` [Pa] on every edge of the group (scalar, or one per edge)."""
+
+    value: object
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """What one :meth:`GapFlow.step` did: time step [s], advective Courant number, continuity residual [m³/s]."""
+
+    dt: float
+    courant: float
+    continuity_residual: float
+
+
+class GapFlow:
+    """Gap-averaged flow on a :class:`~transport.gap.mesh.GapMesh`.
+
+    Parameters
+    ----------
+    mesh : GapMesh
+    mu : float [Pa s]
+        Dynamic viscosity, > 0.
+    rho : float [kg/m³]
+        Fluid density, > 0.
+    bc : dict of str -> Velocity | Pressure
+        Boundary conditions by line group; groups not named are walls (no flow).
+        At least one Pressure group is needed in every connected part of the mesh.
+
+    Notes
+    -----
+    State: link velocities (fluid at rest at first), cell pressures. Inputs for
+    the coupling: :meth:`set_void_fraction` (α per cell) and
+    :meth:`set_particle_force` (the force of the particles on the fluid in each
+    cell [N], an explicit source in the next solve).
+    """
+
+    def __init__(self, mesh: GapMesh, *, mu: float, rho: float, bc: dict):
+        if not isinstance(mesh, GapMesh):
+            raise TypeError(f"mesh must be a GapMesh, got {type(mesh).__name__}")
+        for name, v in (("mu", mu), ("rho", rho)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+        self.mesh, self.mu, self.rho = mesh, float(mu), float(rho)
+        self._build_links(bc)
+        k = mesh.n_cells
+        self.alpha = np.ones(k)
+        self._alpha_prev = np.ones(k)
+        self.particle_force = np.zeros((k, 3))
+        self.u_link = np.zeros(self.n_links)
+        self.pressure = np.zeros(k)
+        self.junction_pressure = np.zeros(self.n_junctions)
+        self.time = 0.0
+        self._factor = None
+        self._factor_key = None
+        self._update_fluxes()
+
+    # ------------------------------------------------------------------ setup
+    def _build_links(self, bc: dict) -> None:
+        m = self.mesh
+        bc = dict(bc)
+        for name, cond in bc.items():
+            if name not in m.group_names:
+                raise ValueError(f"boundary condition for {name!r}: no such line group; groups: {m.group_names}")
+            if name == "junction":
+                raise ValueError("'junction' is the internal intersection line, not a boundary")
+            if not isinstance(cond, (Velocity, Pressure)):
+                raise TypeError(f"boundary condition for {name!r} must be Velocity or Pressure, got {cond!r}")
+        if not any(isinstance(c, Pressure) for c in bc.values()):
+            raise ValueError("at least one line group needs a Pressure condition (the pressure level)")
+        faces_of_edge = np.argsort(m.face_edge, kind="stable")
+        start = np.concatenate([[0], np.cumsum(m.edge_n_cells)])
+        k = m.n_cells
+        la, lb, kind, fa, fb, value, edge = [], [], [], [], [], [], []
+        # interior edges
+        two = np.nonzero(m.edge_n_cells == 2)[0]
+        f2 = faces_of_edge[start[two][:, None] + np.arange(2)]
+        la.append(m.face_cell[f2[:, 0]]); lb.append(m.face_cell[f2[:, 1]])
+        kind.append(np.full(len(two), _INTERIOR)); fa.append(f2[:, 0]); fb.append(f2[:, 1])
+        value.append(np.zeros(len(two))); edge.append(two)
+        # junction edges: a node each, one half-link per cell
+        jun = m.junction_edges()
+        self.junction_edge = jun
+        for j, e in enumerate(jun):
+            fs = faces_of_edge[start[e]:start[e + 1]]
+            la.append(m.face_cell[fs]); lb.append(np.full(len(fs), k + j))
+            kind.append(np.full(len(fs), _JUNCTION)); fa.append(fs); fb.append(np.full(len(fs), -1))
+            value.append(np.zeros(len(fs))); edge.append(np.full(len(fs), e))
+        # boundary conditions
+        self.bc_groups = {}
+        for name, cond in bc.items():
+            es = m.group_edges(name)
+            v = np.broadcast_to(np.asarray(cond.value, dtype=np.float64), np.shape(es)) if np.ndim(cond.value) == 0 \
+                else np.asarray(cond.value, dtype=np.float64)
+            if v.shape != es.shape or not np.all(np.isfinite(v)):
+                raise ValueError(f"boundary value of {name!r} must be finite, a scalar or one per edge "
+                                 f"({len(es)}), got shape {v.shape}")
+            fs = faces_of_edge[start[es]]
+            la.append(m.face_cell[fs]); lb.append(np.full(len(fs), -1))
+            kd = _VELOCITY if isinstance(cond, Velocity) else _PRESSURE
+            kind.append(np.full(len(fs), kd)); fa.append(fs); fb.append(np.full(len(fs), -1))
+            value.append(v); edge.append(es)
+            self.bc_groups[name] = (kd, len(np.concatenate(la)) - len(fs) + np.arange(len(fs)))
+        self.link_a = np.concatenate(la).astype(np.int64)
+        self.link_b = np.concatenate(lb).astype(np.int64)
+        self.link_kind = np.concatenate(kind)
+        self.link_face_a = np.concatenate(fa).astype(np.int64)
+        self.link_face_b = np.concatenate(fb).astype(np.int64)
+        self.link_value = np.concatenate(value)
+        self.link_edge = np.concatenate(edge).astype(np.int64)
+        self.n_links = len(self.link_a)
+        self.n_junctions = len(jun)
+        # geometry
+        da = m.face_dist[self.link_face_a]
+        inner = self.link_kind == _INTERIOR
+        db = np.where(inner, m.face_dist[np.maximum(self.link_face_b, 0)], 0.0)
+        self.link_da, self.link_db = da, db
+        self.link_d = da + db
+        self.link_l = m.edge_length[self.link_edge]
+        na = m.face_normal[self.link_face_a]
+        nb = np.where(inner[:, None], m.face_normal[np.maximum(self.link_face_b, 0)], 0.0)
+        n = na - nb
+        self.link_n = n / np.linalg.norm(n, axis=1)[:, None]
+        ba = m.aperture[self.link_a]
+        bb = np.where(inner, m.aperture[np.maximum(self.link_b, 0) % k], 0.0)
+        self.link_wa = np.where(inner, db / self.link_d, 1.0)  # weight of cell a at the edge
+        self.link_bap = self.link_wa * ba + (1 - self.link_wa) * bb
+        ta = transmissivity(ba, self.mu)
+        tb = np.where(inner, transmissivity(np.where(inner, bb, 1.0), self.mu), 1.0)
+        resist = da / ta + np.where(inner, db / tb, 0.0)
+        self.link_g = self.link_l / resist  # steady conductance [m³/(Pa s)]
+        self.link_kappa = self.link_bap * self.link_l / (self.link_d * self.link_g)
+        self._check_components()
+
+    def _check_components(self) -> None:
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        nn = self.mesh.n_cells + self.n_junctions
+        inner = self.link_b >= 0
+        g = coo_matrix((np.ones(int(inner.sum())), (self.link_a[inner], self.link_b[inner])), shape=(nn, nn))
+        n_comp, label = connected_components(g, directed=False)
+        has_p = np.zeros(n_comp, bool)
+        has_p[label[self.link_a[self.link_kind == _PRESSURE]]] = True
+        if not has_p.all():
+            c = int(np.nonzero(~has_p)[0][0])
+            cell = int(np.nonzero(label[: self.mesh.n_cells] == c)[0][0])
+            p = self.mesh.centre[cell]
+            raise ValueError(f"the part of the mesh around cell {cell} at ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g}) m "
+                             "has no Pressure boundary: its pressure level is undefined")
+
+    # ------------------------------------------------------------------ inputs
+    def set_void_fraction(self, alpha) -> None:
+        """Fluid volume fraction per cell, (k,) in (0, 1]; used by the next step (α^{n+1})."""
+        a = np.asarray(alpha, dtype=np.float64)
+        if a.shape != (self.mesh.n_cells,):
+            raise ValueError(f"void fraction must be ({self.mesh.n_cells},), got {a.shape}")
+        bad = ~((a > 0) & (a <= 1))
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            raise ValueError(f"void fraction of cell {i} is {a[i]!r}; it must lie in (0, 1]")
+        self.alpha = a.copy()
+
+    def set_particle_force(self, force) -> None:
+        """Force of the particles on the fluid in each cell, (k, 3) [N]; its in-plane part drives the next solve."""
+        f = np.asarray(force, dtype=np.float64)
+        if f.shape != (self.mesh.n_cells, 3) or not np.all(np.isfinite(f)):
+            raise ValueError(f"particle force must be a finite ({self.mesh.n_cells}, 3) array [N], got {f.shape}")
+        self.particle_force = f.copy()
+
+    # ------------------------------------------------------------------ helpers
+    def _link_interp(self, cell_values: np.ndarray) -> np.ndarray:
+        """Cell values (k,) or (k, 3) at the links: distance-weighted for interior links, cell a's otherwise."""
+        k = self.mesh.n_cells
+        a = cell_values[self.link_a]
+        b = cell_values[np.where(self.link_kind == _INTERIOR, self.link_b, self.link_a) % k]
+        w = self.link_wa if cell_values.ndim == 1 else self.link_wa[:, None]
+        return w * a + (1 - w) * b
+
+    def _link_force(self) -> np.ndarray:
+        """Particle source along each link, per unit gap volume [N/m³]."""
+        m = self.mesh
+        f = self.particle_force / (m.area * m.aperture)[:, None]
+        return np.einsum("ij,ij->i", self._link_interp(f), self.link_n)
+
+    def _solve(self, c: np.ndarray, s: np.ndarray, storage: np.ndarray, key) -> None:
+        """Continuity at every cell and junction node with ``Q_k = c_k (p_a - p_b) + s_k``; sets p and fluxes."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.linalg import splu
+
+        k = self.mesh.n_cells
+        nn = k + self.n_junctions
+        a, b, kind = self.link_a, self.link_b, self.link_kind
+        inner = b >= 0
+        pres = kind == _PRESSURE
+        vel = kind == _VELOCITY
+        if self._factor_key != key:
+            rows = np.concatenate([a[inner], b[inner], a[inner], b[inner], a[pres]])
+            cols = np.concatenate([a[inner], b[inner], b[inner], a[inner], a[pres]])
+            vals = np.concatenate([c[inner], c[inner], -c[inner], -c[inner], c[pres]])
+            mat = coo_matrix((vals, (rows, cols)), shape=(nn, nn)).tocsc()
+            self._factor = splu(mat)
+            self._factor_key = key
+        rhs = np.zeros(nn)
+        rhs[:k] -= storage
+        np.add.at(rhs, a[inner], -s[inner])
+        np.add.at(rhs, b[inner], s[inner])
+        np.add.at(rhs, a[pres], c[pres] * self.link_value[pres] - s[pres])
+        q_in = self._inlet_flux()
+        np.add.at(rhs, a[vel], q_in[vel])
+        p = self._factor.solve(rhs)
+        self.pressure = p[:k].copy()
+        self.junction_pressure = p[k:].copy()
+        pb = np.where(inner, p[np.maximum(b, 0)], np.where(pres, self.link_value, 0.0))
+        q = c * (p[a] - pb) + s
+        q[vel] = -q_in[vel]
+        self._c, self._s = c, s
+        self.q_link = q
+        alpha_l = self._link_interp(self.alpha)
+        self.u_link = q / (alpha_l * self.link_bap * self.link_l)
+        self._cell_velocity()
+        # continuity residual: storage + net outflow per node
+        res = np.zeros(nn)
+        res[:k] += storage
+        np.add.at(res, a, q)
+        np.add.at(res, b[inner], -q[inner])
+        self._residual = res
+
+    def _inlet_flux(self) -> np.ndarray:
+        """Inflow of every velocity-inlet link ``α b l u_in`` [m³/s] (zero elsewhere)."""
+        vel = self.link_kind == _VELOCITY
+        out = np.zeros(self.n_links)
+        out[vel] = self.alpha[self.link_a[vel]] * self.link_bap[vel] * self.link_l[vel] * self.link_value[vel]
+        return out
+
+    def _face_flux(self) -> np.ndarray:
+        """Outflow through every half-face [m³/s] (walls 0)."""
+        qf = np.zeros(len(self.mesh.face_cell))
+        qf[self.link_face_a] = self.q_link
+        inner = self.link_kind == _INTERIOR
+        qf[self.link_face_b[inner]] = -self.q_link[inner]
+        return qf
+
+    def _cell_velocity(self) -> None:
+        """Mean velocity per cell from the face fluxes (Perot 2000: ū = Σ (x_f - c) Q_f / (A α b)), in-plane."""
+        m = self.mesh
+        qf = self._face_flux()
+        r = m.edge_mid[m.face_edge] - m.centre[m.face_cell]
+        v = np.zeros((m.n_cells, 3))
+        np.add.at(v, m.face_cell, r * qf[:, None])
+        v /= (m.area * self.alpha * m.aperture)[:, None]
+        v -= np.einsum("ij,ij->i", v, m.normal)[:, None] * m.normal
+        self.velocity = v
+
+    def _advection(self) -> tuple[np.ndarray, float]:
+        """(6/5) ū·∇ū along every link [m/s²] (first-order upwind, advective form) and the Courant number per dt."""
+        m = self.mesh
+        qf = self._face_flux()
+        inflow = qf < 0
+        f = np.nonzero(inflow)[0]
+        cell = m.face_cell[f]
+        # upwind velocity: the neighbour cell's (interior faces), else the normal velocity at the face
+        other = np.full(len(m.face_cell), -1)
+        inner = self.link_kind == _INTERIOR
+        other[self.link_face_a[inner]] = self.link_b[inner]
+        other[self.link_face_b[inner]] = self.link_a[inner]
+        fal = np.zeros(len(m.face_cell))
+        fal[self.link_face_a] = self._link_interp(self.alpha) * self.link_bap * self.link_l
+        fal[self.link_face_b[inner]] = fal[self.link_face_a[inner]]
+        up = np.where((other[f] >= 0)[:, None], self.velocity[np.maximum(other[f], 0)],
+                      (qf[f] / np.where(fal[f] > 0, fal[f], 1.0))[:, None] * m.face_normal[f])
+        n = m.normal[cell]
+        up -= np.einsum("ij,ij->i", up, n)[:, None] * n
+        acc = np.zeros((m.n_cells, 3))
+        np.add.at(acc, cell, (-qf[f])[:, None] * (self.velocity[cell] - up))
+        vol = m.area * self.alpha * m.aperture
+        acc *= PROFILE_FACTOR / vol[:, None]
+        rate = np.zeros(m.n_cells)
+        np.add.at(rate, cell, -qf[f])
+        courant_per_dt = float(np.max(PROFILE_FACTOR * rate / vol))
+        return np.einsum("ij,ij->i", self._link_interp(acc), self.link_n), courant_per_dt
+
+    def _update_fluxes(self) -> None:
+        self.q_link = self._link_interp(self.alpha) * self.link_bap * self.link_l * self.u_link
+        self._cell_velocity()
+
+    # ------------------------------------------------------------------ solves
+    def solve_steady(self) -> None:
+        """Steady Reynolds (local cubic law) flow, no inertia: ``∇·(α T ∇p) = ∇·(source)``; sets the state.
+
+        With a particle force the link velocity is ``u = (-∂p/∂n + f_p/α) / κ``.
+        """
+        alpha_l = self._link_interp(self.alpha)
+        c = alpha_l * self.link_g
+        s = self.link_bap * self.link_l * self._link_force() / self.link_kappa
+        self._solve(c, s, np.zeros(self.mesh.n_cells), ("steady", self.alpha.tobytes()))
+        self._alpha_prev = self.alpha.copy()
+
+    def step(self, dt: float) -> StepInfo:
+        """Advance the transient gap-averaged flow by ``dt`` [s].
+
+        Order of one step::
+
+            ū^n per cell   <- link fluxes (Perot reconstruction)
+            A_k            <- (6/5) ū·∇ū at the links (upwind, explicit)
+            u*_k           =  u^n_k - dt A_k + dt f_k / (ρ α_k)
+            p^{n+1}        <- continuity at cells and junction nodes with
+                              u^{n+1}_k = (u*_k - dt/ρ (p_b - p_a)/d_k) / (1 + dt κ_k / ρ)
+                              and the storage A b (α^{n+1} - α^n) / dt
+            u^{n+1}, Q^{n+1}, ū^{n+1} per cell
+
+        Raises ValueError if the advective Courant number exceeds 1.
+        """
+        if not (np.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt = {dt!r} must be a finite number > 0 [s]")
+        adv, courant_rate = self._advection()
+        courant = courant_rate * dt
+        if courant > 1.0:
+            raise ValueError(f"dt = {dt!r} s gives an advective Courant number {courant:.3g} > 1; "
+                             f"use dt <= {1.0 / courant_rate:.3g} s")
+        alpha_l = self._link_interp(self.alpha)
+        r = 1.0 / (1.0 + dt * self.link_kappa / self.rho)
+        u_star = self.u_link - dt * adv + dt * self._link_force() / (self.rho * alpha_l)
+        bl = alpha_l * self.link_bap * self.link_l
+        c = bl * r * dt / (self.rho * self.link_d)
+        s = bl * r * u_star
+        m = self.mesh
+        storage = m.area * m.aperture * (self.alpha - self._alpha_prev) / dt
+        self._solve(c, s, storage, ("step", float(dt), self.alpha.tobytes()))
+        self._alpha_prev = self.alpha.copy()
+        self.time += dt
+        return StepInfo(float(dt), float(courant), float(np.max(np.abs(self._residual))))
+
+    # ------------------------------------------------------------------ outputs
+    def flow_rates(self) -> dict:
+        """Net outflow [m³/s] through every line group with a boundary condition (an inlet's is negative)."""
+        return {name: float(self.q_link[links].sum()) for name, (_, links) in self.bc_groups.items()}
+
+    def junction_imbalance(self) -> np.ndarray:
+        """Net outflow of every junction node [m³/s] (zero to round-off: the node has no storage)."""
+        return self._residual[self.mesh.n_cells:].copy()
+
+    def continuity_residual(self) -> np.ndarray:
+        """Storage plus net outflow of every cell and junction node after the last solve [m³/s]."""
+        return self._residual.copy()
+
+    def boundary_pressure(self, name: str) -> np.ndarray:
+        """Pressure on the edges of boundary group ``name`` [Pa] (prescribed, or from the flux of a velocity inlet)."""
+        if name not in self.bc_groups:
+            raise ValueError(f"{name!r} has no boundary condition; groups with one: {tuple(self.bc_groups)}")
+        kd, links = self.bc_groups[name]
+        if kd == _PRESSURE:
+            return self.link_value[links].copy()
+        p_a = self.pressure[self.link_a[links]]
+        return p_a - (self.q_link[links] - self._s[links]) / self._c[links]
+
+    def wall_shear(self) -> np.ndarray:
+        """Wall shear stress of the parabolic profile ``6 μ ū / b`` per cell, (k, 3) [Pa]."""
+        return wall_shear_stress(self.velocity, self.mesh.aperture, self.mu)
+
+    def friction(self) -> np.ndarray:
+        """Wall friction coefficient ``12 μ / b²`` per cell, (k,) [Pa s/m²]."""
+        return friction_coefficient(self.mesh.aperture, self.mu)
+
+    def velocity_at(self, cells, y_hat) -> np.ndarray:
+        """Local fluid velocity across the gap, ``1.5 ū (1 - (2ŷ/b)²)``, (n, 3) [m/s].
+
+        Parameters
+        ----------
+        cells : (n,) int
+            Cell of each point.
+        y_hat : (n,) float [m]
+            Signed distance of each point from the mid-surface (positive along the cell normal).
+        """
+        cells = np.asarray(cells, dtype=np.int64)
+        if cells.size and (cells.min() < 0 or cells.max() >= self.mesh.n_cells):
+            raise ValueError(f"cells must lie in [0, {self.mesh.n_cells - 1}]")
+        return parabolic_velocity(self.velocity[cells], y_hat, self.mesh.aperture[cells])
+
+    def fields(self) -> dict:
+        """Cell fields for output: pressure [Pa], velocity [m/s], wall_shear [Pa], aperture [m], void_fraction."""
+        return {"pressure": self.pressure, "velocity": self.velocity, "wall_shear": self.wall_shear(),
+                "aperture": self.mesh.aperture, "mid_offset": self.mesh.mid_offset, "void_fraction": self.alpha}
+
+    def write_vtu(self, path) -> None:
+        """The cell fields on the mid-surfaces as VTK ``.vtu`` (meshio), atomically."""
+        from .vtu import write_gap_vtu
+
+        write_gap_vtu(path, self.mesh, self.fields())
