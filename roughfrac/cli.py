@@ -241,6 +241,8 @@ def _cmd_fracture(args) -> int:
 
     if args.seed < 0:
         raise CliError(f"--seed {args.seed} must be >= 0")
+    if args.midsurface_size is not None and not args.midsurface:
+        raise CliError("--midsurface-size needs --midsurface")
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise CliError(f"-o {args.output!r} exists and is not a folder")
@@ -340,8 +342,6 @@ def _cmd_fracture(args) -> int:
         size = args.midsurface_size or args.cell_size or max(args.spacing, 2e-3)
         say(f"mid-surface network (cell size {size:g} m)")
         midsurface = build_midsurface(fracture, cell_size=size)
-    elif args.midsurface_size is not None:
-        raise CliError("--midsurface-size needs --midsurface")
     say(f"writing {out}/")
     summary = write_fracture(fracture, out, volume_mesh=volume_mesh, midsurface=midsurface, extra=extra)
     if args.png:

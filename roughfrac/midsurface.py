@@ -89,7 +89,7 @@ class MidSurface:
             raise ValueError(f"line_group must be ({len(self.lines)},), got {np.shape(self.line_group)}")
         if not np.all(self.aperture > 0):
             i = int(np.argmin(self.aperture))
-            raise ValueError(f"aperture of cell {i} is {self.aperture[i]!r} m; it must be > 0")
+            raise ValueError(f"aperture of cell {i} is {float(self.aperture[i])!r} m; it must be > 0")
 
     @property
     def n_cells(self) -> int:

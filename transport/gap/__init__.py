@@ -21,12 +21,13 @@ from .laws import (
     transmissivity,
     wall_shear_stress,
 )
-from .mesh import LINE_GROUPS, GapMesh, read_gap_mesh
+from .mesh import LINE_GROUPS, GapMesh, read_gap_mesh, slot_mesh
 from .vtu import write_gap_vtu
 
 __all__ = [
     "GapMesh",
     "read_gap_mesh",
+    "slot_mesh",
     "LINE_GROUPS",
     "GapFlow",
     "Velocity",

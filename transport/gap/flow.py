@@ -219,7 +219,7 @@ class GapFlow:
         bad = ~((a > 0) & (a <= 1))
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
-            raise ValueError(f"void fraction of cell {i} is {a[i]!r}; it must lie in (0, 1]")
+            raise ValueError(f"void fraction of cell {i} is {float(a[i])!r}; it must lie in (0, 1]")
         self.alpha = a.copy()
 
     def set_particle_force(self, force) -> None:

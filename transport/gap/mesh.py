@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["GapMesh", "read_gap_mesh", "LINE_GROUPS"]
+__all__ = ["GapMesh", "read_gap_mesh", "slot_mesh", "LINE_GROUPS"]
 
 LINE_GROUPS = ("inlet", "outlet_main", "outlet_branch_1", "outlet_branch_2", "junction")
 """Group names of the ``line_group`` index in a ``.vtu`` mid-surface file (the file format's order)."""
@@ -155,7 +155,7 @@ class GapMesh:
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
             nodes = cl[i][cl[i] >= 0]
-            raise ValueError(f"aperture of cell {i} {_where(pts, nodes)} is {b[i]!r} m; apertures must be "
+            raise ValueError(f"aperture of cell {i} {_where(pts, nodes)} is {float(b[i])!r} m; apertures must be "
                              f"finite and > 0 ({int(bad.sum())} cells fail)")
         mo = np.zeros(k) if mid_offset is None else np.asarray(mid_offset, dtype=np.float64).ravel()
         if mo.shape != (k,):
@@ -277,6 +277,30 @@ class GapMesh:
                    face_cell.astype(np.int64), face_edge.astype(np.int64), fn, d, edge_n.astype(np.int64))
         object.__setattr__(mesh, "_group_edge_index", index)
         return mesh
+
+
+def slot_mesh(x_nodes, z_nodes, aperture) -> GapMesh:
+    """A planar slot in the x-z plane (y = 0): quads on the grid ``x_nodes`` x ``z_nodes`` [m].
+
+    ``aperture``: a number or a (nz - 1, nx - 1) array [m] (rows along z).
+    Line groups ``inlet`` (x = x_nodes[0]) and ``outlet_main`` (x = x_nodes[-1]),
+    lines ordered by z; cells row-major (z rows, x columns). For validation cases.
+    """
+    x = np.asarray(x_nodes, dtype=np.float64)
+    z = np.asarray(z_nodes, dtype=np.float64)
+    if x.ndim != 1 or z.ndim != 1 or len(x) < 2 or len(z) < 2 or np.any(np.diff(x) <= 0) or np.any(np.diff(z) <= 0):
+        raise ValueError("x_nodes and z_nodes must be increasing 1-D arrays of at least 2 nodes [m]")
+    nx, nz = len(x) - 1, len(z) - 1
+    xx, zz = np.meshgrid(x, z)
+    pts = np.column_stack([xx.ravel(), np.zeros(xx.size), zz.ravel()])
+    j, i = np.mgrid[0:nz, 0:nx]
+    a = (j * (nx + 1) + i).ravel()
+    quads = np.stack([a, a + 1, a + nx + 2, a + nx + 1], axis=1)
+    idx = np.arange(len(pts)).reshape(nz + 1, nx + 1)
+    groups = {"inlet": np.column_stack([idx[:-1, 0], idx[1:, 0]]),
+              "outlet_main": np.column_stack([idx[:-1, -1], idx[1:, -1]])}
+    b = np.broadcast_to(np.asarray(aperture, dtype=np.float64), (nz, nx)).ravel()
+    return GapMesh.from_arrays(pts, quads, b, groups=groups)
 
 
 def read_gap_mesh(path) -> GapMesh:

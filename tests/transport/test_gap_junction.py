@@ -1,0 +1,106 @@
+"""Gap model on intersecting fractures: outlet split = the cubic-law resistor network; mass at the junction."""
+
+import numpy as np
+import pytest
+
+from roughfrac.io.midsurface import write_midsurface_msh, write_midsurface_vtu
+from roughfrac.midsurface import build_midsurface
+from roughfrac.solids import FractureSpec, build_fracture
+from roughfrac.walls import wall_factory
+from transport.gap import GapFlow, GapMesh, Pressure, Velocity, read_gap_mesh
+
+L, H, W = 0.1, 0.02, 2e-3  # main [m]
+LB, WB = 0.08, 1e-3  # branch [m]
+MU, RHO = 1e-3, 1000.0
+
+
+def network(layout, angle, walls="planar", cell=1e-3):
+    spec = FractureSpec(main_length=L, height=H, main_aperture=W, branch_length=LB, branch_aperture=WB,
+                        angle_deg=angle, layout=layout)
+    fracture = build_fracture(spec, wall_factory(walls, 5e-4, seed=3, jrc=31))
+    return build_midsurface(fracture, cell_size=cell)
+
+
+def gap_mesh(ms):
+    groups = {g: ms.group_lines(g) for g in ms.group_names if np.any(ms.line_group == ms.group_names.index(g))}
+    return GapMesh.from_arrays(ms.points, ms.quads, ms.aperture, groups=groups)
+
+
+def outlets(layout):
+    return ("outlet_main", "outlet_branch_1") + (("outlet_branch_2",) if layout == "x" else ())
+
+
+def resistor_split(layout):
+    """Share of the inflow leaving by each outlet: conductance G = b³ H / (12 mu l) of each arm from the junction."""
+    g = {"outlet_main": W**3 * H / (12 * MU * (L / 2))}
+    arm = LB / 2 if layout == "x" else LB
+    for name in outlets(layout)[1:]:
+        g[name] = WB**3 * H / (12 * MU * arm)
+    total = sum(g.values())
+    return {k: v / total for k, v in g.items()}
+
+
+@pytest.mark.parametrize("layout, angle", [("x", 90.0), ("x", 30.0), ("t", 60.0)])
+def test_steady_split_is_the_resistor_network(layout, angle):
+    mesh = gap_mesh(network(layout, angle))
+    # X: the junction edges are shared by 4 cells; T: by 3
+    assert set(mesh.edge_n_cells[mesh.group_edges("junction")]) == {4 if layout == "x" else 3}
+    u_in = 0.05
+    flow = GapFlow(mesh, mu=MU, rho=RHO, bc={"inlet": Velocity(u_in), **{o: Pressure(0.0) for o in outlets(layout)}})
+    flow.solve_steady()
+    q = flow.flow_rates()
+    q_in = u_in * W * H
+    assert q["inlet"] == pytest.approx(-q_in, rel=1e-12)
+    # the issue asks for 1 %; the arms are uniform along z, so the two-point fluxes are exact
+    # (linear pressure in each arm) and the split agrees to round-off: 1e-9 (measured ~3e-13)
+    for name, share in resistor_split(layout).items():
+        assert q[name] / q_in == pytest.approx(share, rel=1e-9)
+    # mass at every junction node to round-off (the node has no storage)
+    assert np.abs(flow.junction_imbalance()).max() <= 1e-12 * q_in
+    assert sum(q.values()) == pytest.approx(0.0, abs=1e-12 * q_in)
+
+
+def test_transient_at_low_reynolds_settles_on_the_resistor_split():
+    # mu = 0.1 Pa s, U = 1 mm/s: Re_b = rho U W / mu = 0.02; tau = rho W² / (12 mu) = 3.3 ms
+    mu = 0.1
+    mesh = gap_mesh(network("x", 90.0))
+    u_in = 1e-3
+    flow = GapFlow(mesh, mu=mu, rho=RHO, bc={"inlet": Velocity(u_in), **{o: Pressure(0.0) for o in outlets("x")}})
+    for _ in range(40):
+        info = flow.step(1e-3)
+        q_in = u_in * W * H
+        # every step: continuity at every cell and junction node to round-off
+        assert info.continuity_residual <= 1e-12 * q_in
+        assert np.abs(flow.junction_imbalance()).max() <= 1e-12 * q_in
+    q = flow.flow_rates()
+    # the issue asks for 1 %; what is left: the start-up, decayed by (1 + dt/tau)^-40 = 2.7e-5 of
+    # the initial deviation (implicit friction), and the inertia, of order Re_b W / L = 4e-7: 1e-4
+    # (measured ~8e-10)
+    for name, share in resistor_split("x").items():
+        assert q[name] / q_in == pytest.approx(share, rel=1e-4)
+
+
+def test_rough_junction_conserves_mass_and_reads_back_from_files(tmp_path):
+    ms = network("x", 60.0, walls="gaussian", cell=2e-3)
+    write_midsurface_msh(ms, tmp_path / "mid.msh")
+    write_midsurface_vtu(ms, tmp_path / "mid.vtu")
+    bc = {"inlet": Velocity(0.1), **{o: Pressure(0.0) for o in outlets("x")}}
+    rates = []
+    for mesh in (gap_mesh(ms), read_gap_mesh(tmp_path / "mid.msh"), read_gap_mesh(tmp_path / "mid.vtu")):
+        assert mesh.n_cells == ms.n_cells
+        assert np.array_equal(mesh.aperture, ms.aperture)
+        flow = GapFlow(mesh, mu=MU, rho=RHO, bc=bc)
+        flow.solve_steady()
+        q = flow.flow_rates()
+        q_in = -q["inlet"]
+        assert np.abs(flow.junction_imbalance()).max() <= 1e-12 * q_in
+        assert sum(q.values()) == pytest.approx(0.0, abs=1e-12 * q_in)
+        rates.append(q)
+        for _ in range(3):
+            flow.step(2e-3)
+        assert np.abs(flow.junction_imbalance()).max() <= 1e-12 * q_in
+        flow.write_vtu(tmp_path / "gap.vtu")
+    # the same mesh from memory, .msh and .vtu: the same flow (float64 text round trip)
+    for q in rates[1:]:
+        for name in q:
+            assert q[name] == pytest.approx(rates[0][name], rel=1e-12)
