@@ -74,6 +74,16 @@ class StepInfo:
     continuity_residual: float
 
 
+def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """``out[i] = sum of values[index == i]``, (n,) or (n, 3) (np.bincount; np.add.at is slower)."""
+    if values.ndim == 1:
+        return np.bincount(index, weights=values, minlength=n).astype(np.float64, copy=False)
+    out = np.empty((n, values.shape[1]))
+    for j in range(values.shape[1]):
+        out[:, j] = np.bincount(index, weights=values[:, j], minlength=n)
+    return out
+
+
 class GapFlow:
     """Gap-averaged flow on a :class:`~transport.gap.mesh.GapMesh`.
 
@@ -191,6 +201,15 @@ class GapFlow:
         resist = da / ta + np.where(inner, db / tb, 0.0)
         self.link_g = self.link_l / resist  # steady conductance [m³/(Pa s)]
         self.link_kappa = self.link_bap * self.link_l / (self.link_d * self.link_g)
+        # index arrays reused every step
+        self._lb_cell = np.where(inner, self.link_b, self.link_a)  # cell b of interior links, else cell a
+        self._inner = inner
+        nf = len(m.face_cell)
+        other = np.full(nf, -1)
+        other[self.link_face_a[inner]] = self.link_b[inner]
+        other[self.link_face_b[inner]] = self.link_a[inner]
+        self._face_other = other
+        self._face_r = m.edge_mid[m.face_edge] - m.centre[m.face_cell]
         self._check_components()
 
     def _check_components(self) -> None:
@@ -232,11 +251,10 @@ class GapFlow:
     # ------------------------------------------------------------------ helpers
     def _link_interp(self, cell_values: np.ndarray) -> np.ndarray:
         """Cell values (k,) or (k, 3) at the links: distance-weighted for interior links, cell a's otherwise."""
-        k = self.mesh.n_cells
         a = cell_values[self.link_a]
-        b = cell_values[np.where(self.link_kind == _INTERIOR, self.link_b, self.link_a) % k]
+        b = cell_values[self._lb_cell]
         w = self.link_wa if cell_values.ndim == 1 else self.link_wa[:, None]
-        return w * a + (1 - w) * b
+        return b + w * (a - b)
 
     def _link_force(self) -> np.ndarray:
         """Particle source along each link, per unit gap volume [N/m³]."""
@@ -262,13 +280,10 @@ class GapFlow:
             mat = coo_matrix((vals, (rows, cols)), shape=(nn, nn)).tocsc()
             self._factor = splu(mat)
             self._factor_key = key
-        rhs = np.zeros(nn)
-        rhs[:k] -= storage
-        np.add.at(rhs, a[inner], -s[inner])
-        np.add.at(rhs, b[inner], s[inner])
-        np.add.at(rhs, a[pres], c[pres] * self.link_value[pres] - s[pres])
         q_in = self._inlet_flux()
-        np.add.at(rhs, a[vel], q_in[vel])
+        rhs = _sum_by(a, np.where(inner, -s, 0.0) + np.where(pres, c * self.link_value - s, 0.0) + q_in, nn)
+        rhs += _sum_by(b[inner], s[inner], nn)
+        rhs[:k] -= storage
         p = self._factor.solve(rhs)
         self.pressure = p[:k].copy()
         self.junction_pressure = p[k:].copy()
@@ -281,10 +296,8 @@ class GapFlow:
         self.u_link = q / (alpha_l * self.link_bap * self.link_l)
         self._cell_velocity()
         # continuity residual: storage + net outflow per node
-        res = np.zeros(nn)
+        res = _sum_by(a, q, nn) - _sum_by(b[inner], q[inner], nn)
         res[:k] += storage
-        np.add.at(res, a, q)
-        np.add.at(res, b[inner], -q[inner])
         self._residual = res
 
     def _inlet_flux(self) -> np.ndarray:
@@ -306,9 +319,7 @@ class GapFlow:
         """Mean velocity per cell from the face fluxes (Perot 2000: ū = Σ (x_f - c) Q_f / (A α b)), in-plane."""
         m = self.mesh
         qf = self._face_flux()
-        r = m.edge_mid[m.face_edge] - m.centre[m.face_cell]
-        v = np.zeros((m.n_cells, 3))
-        np.add.at(v, m.face_cell, r * qf[:, None])
+        v = _sum_by(m.face_cell, self._face_r * qf[:, None], m.n_cells)
         v /= (m.area * self.alpha * m.aperture)[:, None]
         v -= np.einsum("ij,ij->i", v, m.normal)[:, None] * m.normal
         self.velocity = v
@@ -321,10 +332,8 @@ class GapFlow:
         f = np.nonzero(inflow)[0]
         cell = m.face_cell[f]
         # upwind velocity: the neighbour cell's (interior faces), else the normal velocity at the face
-        other = np.full(len(m.face_cell), -1)
-        inner = self.link_kind == _INTERIOR
-        other[self.link_face_a[inner]] = self.link_b[inner]
-        other[self.link_face_b[inner]] = self.link_a[inner]
+        other = self._face_other
+        inner = self._inner
         fal = np.zeros(len(m.face_cell))
         fal[self.link_face_a] = self._link_interp(self.alpha) * self.link_bap * self.link_l
         fal[self.link_face_b[inner]] = fal[self.link_face_a[inner]]
@@ -332,12 +341,10 @@ class GapFlow:
                       (qf[f] / np.where(fal[f] > 0, fal[f], 1.0))[:, None] * m.face_normal[f])
         n = m.normal[cell]
         up -= np.einsum("ij,ij->i", up, n)[:, None] * n
-        acc = np.zeros((m.n_cells, 3))
-        np.add.at(acc, cell, (-qf[f])[:, None] * (self.velocity[cell] - up))
+        acc = _sum_by(cell, (-qf[f])[:, None] * (self.velocity[cell] - up), m.n_cells)
         vol = m.area * self.alpha * m.aperture
         acc *= PROFILE_FACTOR / vol[:, None]
-        rate = np.zeros(m.n_cells)
-        np.add.at(rate, cell, -qf[f])
+        rate = _sum_by(cell, -qf[f], m.n_cells)
         courant_per_dt = float(np.max(PROFILE_FACTOR * rate / vol))
         return np.einsum("ij,ij->i", self._link_interp(acc), self.link_n), courant_per_dt
 
