@@ -139,3 +139,54 @@ def test_courant_limit_is_enforced():
     with pytest.raises(ValueError, match="Courant number .* > 1; use dt <= 0.000833"):
         flow.step(1e-3)
     flow.step(8e-4)
+
+
+def test_particle_force_drives_the_cubic_law_flow():
+    # both ends at 0 Pa, a uniform force density f along x on the fluid (the particle source hook):
+    # steady u = f / kappa = f b² / (12 mu), Q = b H u = b³ H f / (12 mu), the cubic law with dp/L -> f
+    length, height, b, f = 0.05, 0.01, 1e-3, 20.0  # f [N/m³]: u = 1.7 mm/s
+    mesh = slot_mesh(np.linspace(0, length, 26), np.linspace(0, height, 6), b)
+    force = np.zeros((mesh.n_cells, 3))
+    force[:, 0] = f * mesh.area * mesh.aperture  # [N] per cell
+    expected = b**3 * height * f / (12 * MU)
+    steady = GapFlow(mesh, mu=MU, rho=RHO, bc={"inlet": Pressure(0.0), "outlet_main": Pressure(0.0)})
+    steady.set_particle_force(force)
+    steady.solve_steady()
+    assert steady.flow_rates()["outlet_main"] == pytest.approx(expected, rel=1e-9)
+    transient = GapFlow(mesh, mu=MU, rho=RHO, bc={"inlet": Pressure(0.0), "outlet_main": Pressure(0.0)})
+    transient.set_particle_force(force)
+    tau = RHO * b**2 / (12 * MU)
+    for _ in range(60):  # 60 tau / 2: the start-up has decayed by 1.5^-60 = 3e-11
+        transient.step(tau / 2)
+    assert transient.flow_rates()["outlet_main"] == pytest.approx(expected, rel=1e-9)
+
+
+def test_void_fraction_change_is_stored_exactly():
+    # alpha drops from 1 to 0.99 in the downstream half during one step: the fluid volume lost,
+    # sum A b (1 - 0.99) / dt, leaves through the boundaries on top of the inflow
+    length, height, b, dt = 0.05, 0.01, 1e-3, 1e-2
+    mesh = slot_mesh(np.linspace(0, length, 21), np.linspace(0, height, 5), b)
+    flow = GapFlow(mesh, mu=MU, rho=RHO, bc={"inlet": Velocity(0.02), "outlet_main": Pressure(0.0)})
+    flow.solve_steady()
+    alpha = np.where(mesh.centre[:, 0] > length / 2, 0.99, 1.0)
+    flow.set_void_fraction(alpha)
+    info = flow.step(dt)
+    lost = float(np.sum(mesh.area * b * (1.0 - alpha)) / dt)
+    q = flow.flow_rates()
+    assert q["outlet_main"] + q["inlet"] == pytest.approx(lost, rel=1e-10)
+    assert info.continuity_residual <= 1e-12 * lost
+    # the next step with alpha unchanged: no storage, outflow = inflow again
+    flow.step(dt)
+    q = flow.flow_rates()
+    assert q["outlet_main"] == pytest.approx(-q["inlet"], rel=1e-10)
+
+
+def test_profile_velocity_for_the_coupling():
+    mesh = slot_mesh(np.linspace(0, 0.02, 11), np.linspace(0, 0.004, 3), 1e-3)
+    flow = GapFlow(mesh, mu=MU, rho=RHO, bc={"inlet": Velocity(0.1), "outlet_main": Pressure(0.0)})
+    flow.solve_steady()
+    u = flow.velocity_at([0, 5, 19], [0.0, 2.5e-4, -5e-4])
+    # 1.5 u on the mid-surface, 1.5 * 0.75 u at a quarter of the gap, 0 on the wall
+    assert u[:, 0] == pytest.approx([0.15, 0.1125, 0.0], rel=1e-9, abs=1e-12)
+    with pytest.raises(ValueError, match=r"cells must lie in \[0, 19\]"):
+        flow.velocity_at([20], [0.0])
