@@ -43,6 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _kernels as K
 from .laws import PROFILE_FACTOR, friction_coefficient, parabolic_velocity, transmissivity, wall_shear_stress
 from .mesh import GapMesh
 
@@ -117,7 +118,9 @@ class GapFlow:
         k = mesh.n_cells
         self.alpha = np.ones(k)
         self._alpha_prev = np.ones(k)
+        self._alpha_link = np.ones(self.n_links)
         self.particle_force = np.zeros((k, 3))
+        self._has_force = False
         self.u_link = np.zeros(self.n_links)
         self.pressure = np.zeros(k)
         self.junction_pressure = np.zeros(self.n_junctions)
@@ -209,7 +212,10 @@ class GapFlow:
         other[self.link_face_a[inner]] = self.link_b[inner]
         other[self.link_face_b[inner]] = self.link_a[inner]
         self._face_other = other
-        self._face_r = m.edge_mid[m.face_edge] - m.centre[m.face_cell]
+        self._face_r = np.ascontiguousarray(m.edge_mid[m.face_edge] - m.centre[m.face_cell])
+        order = np.argsort(m.face_cell, kind="stable")  # faces grouped by cell (CSR)
+        self._cf_face = order.astype(np.int64)
+        self._cf_start = np.concatenate([[0], np.cumsum(np.bincount(m.face_cell, minlength=k))]).astype(np.int64)
         self._check_components()
 
     def _check_components(self) -> None:
@@ -240,6 +246,7 @@ class GapFlow:
             i = int(np.nonzero(bad)[0][0])
             raise ValueError(f"void fraction of cell {i} is {float(a[i])!r}; it must lie in (0, 1]")
         self.alpha = a.copy()
+        self._alpha_link = self._link_interp(self.alpha)
 
     def set_particle_force(self, force) -> None:
         """Force of the particles on the fluid in each cell, (k, 3) [N]; its in-plane part drives the next solve."""
@@ -247,6 +254,7 @@ class GapFlow:
         if f.shape != (self.mesh.n_cells, 3) or not np.all(np.isfinite(f)):
             raise ValueError(f"particle force must be a finite ({self.mesh.n_cells}, 3) array [N], got {f.shape}")
         self.particle_force = f.copy()
+        self._has_force = bool(np.any(f != 0))
 
     # ------------------------------------------------------------------ helpers
     def _link_interp(self, cell_values: np.ndarray) -> np.ndarray:
@@ -258,9 +266,11 @@ class GapFlow:
 
     def _link_force(self) -> np.ndarray:
         """Particle source along each link, per unit gap volume [N/m³]."""
+        if not self._has_force:
+            return np.zeros(self.n_links)
         m = self.mesh
         f = self.particle_force / (m.area * m.aperture)[:, None]
-        return np.einsum("ij,ij->i", self._link_interp(f), self.link_n)
+        return K.link_component(f, self.link_a, self._lb_cell, self.link_wa, self.link_n)
 
     def _solve(self, c: np.ndarray, s: np.ndarray, storage: np.ndarray, key) -> None:
         """Continuity at every cell and junction node with ``Q_k = c_k (p_a - p_b) + s_k``; sets p and fluxes."""
@@ -292,8 +302,7 @@ class GapFlow:
         q[vel] = -q_in[vel]
         self._c, self._s = c, s
         self.q_link = q
-        alpha_l = self._link_interp(self.alpha)
-        self.u_link = q / (alpha_l * self.link_bap * self.link_l)
+        self.u_link = q / (self._alpha_link * self.link_bap * self.link_l)
         self._cell_velocity()
         # continuity residual: storage + net outflow per node
         res = _sum_by(a, q, nn) - _sum_by(b[inner], q[inner], nn)
@@ -318,38 +327,23 @@ class GapFlow:
     def _cell_velocity(self) -> None:
         """Mean velocity per cell from the face fluxes (Perot 2000: ū = Σ (x_f - c) Q_f / (A α b)), in-plane."""
         m = self.mesh
-        qf = self._face_flux()
-        v = _sum_by(m.face_cell, self._face_r * qf[:, None], m.n_cells)
-        v /= (m.area * self.alpha * m.aperture)[:, None]
-        v -= np.einsum("ij,ij->i", v, m.normal)[:, None] * m.normal
-        self.velocity = v
+        self.velocity = K.cell_velocity(self._face_flux(), self._face_r, self._cf_start, self._cf_face,
+                                        1.0 / (m.area * self.alpha * m.aperture), m.normal)
 
     def _advection(self) -> tuple[np.ndarray, float]:
         """(6/5) ū·∇ū along every link [m/s²] (first-order upwind, advective form) and the Courant number per dt."""
         m = self.mesh
-        qf = self._face_flux()
-        inflow = qf < 0
-        f = np.nonzero(inflow)[0]
-        cell = m.face_cell[f]
-        # upwind velocity: the neighbour cell's (interior faces), else the normal velocity at the face
-        other = self._face_other
         inner = self._inner
-        fal = np.zeros(len(m.face_cell))
-        fal[self.link_face_a] = self._link_interp(self.alpha) * self.link_bap * self.link_l
+        fal = np.ones(len(m.face_cell))  # alpha b l of each face's link (walls: 1, never inflow)
+        fal[self.link_face_a] = self._alpha_link * self.link_bap * self.link_l
         fal[self.link_face_b[inner]] = fal[self.link_face_a[inner]]
-        up = np.where((other[f] >= 0)[:, None], self.velocity[np.maximum(other[f], 0)],
-                      (qf[f] / np.where(fal[f] > 0, fal[f], 1.0))[:, None] * m.face_normal[f])
-        n = m.normal[cell]
-        up -= np.einsum("ij,ij->i", up, n)[:, None] * n
-        acc = _sum_by(cell, (-qf[f])[:, None] * (self.velocity[cell] - up), m.n_cells)
-        vol = m.area * self.alpha * m.aperture
-        acc *= PROFILE_FACTOR / vol[:, None]
-        rate = _sum_by(cell, -qf[f], m.n_cells)
-        courant_per_dt = float(np.max(PROFILE_FACTOR * rate / vol))
-        return np.einsum("ij,ij->i", self._link_interp(acc), self.link_n), courant_per_dt
+        acc, courant_per_dt = K.advective_acceleration(
+            self._face_flux(), self.velocity, self._face_other, m.face_normal, fal, self._cf_start, self._cf_face,
+            m.normal, m.area * self.alpha * m.aperture, PROFILE_FACTOR)
+        return K.link_component(acc, self.link_a, self._lb_cell, self.link_wa, self.link_n), float(courant_per_dt)
 
     def _update_fluxes(self) -> None:
-        self.q_link = self._link_interp(self.alpha) * self.link_bap * self.link_l * self.u_link
+        self.q_link = self._alpha_link * self.link_bap * self.link_l * self.u_link
         self._cell_velocity()
 
     # ------------------------------------------------------------------ solves
@@ -358,7 +352,7 @@ class GapFlow:
 
         With a particle force the link velocity is ``u = (-∂p/∂n + f_p/α) / κ``.
         """
-        alpha_l = self._link_interp(self.alpha)
+        alpha_l = self._alpha_link
         c = alpha_l * self.link_g
         s = self.link_bap * self.link_l * self._link_force() / self.link_kappa
         self._solve(c, s, np.zeros(self.mesh.n_cells), ("steady", self.alpha.tobytes()))
@@ -386,7 +380,7 @@ class GapFlow:
         if courant > 1.0:
             raise ValueError(f"dt = {dt!r} s gives an advective Courant number {courant:.3g} > 1; "
                              f"use dt <= {1.0 / courant_rate:.3g} s")
-        alpha_l = self._link_interp(self.alpha)
+        alpha_l = self._alpha_link
         r = 1.0 / (1.0 + dt * self.link_kappa / self.rho)
         u_star = self.u_link - dt * adv + dt * self._link_force() / (self.rho * alpha_l)
         bl = alpha_l * self.link_bap * self.link_l
