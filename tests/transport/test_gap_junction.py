@@ -1,5 +1,6 @@
 """Gap model on intersecting fractures: outlet split = the cubic-law resistor network; mass at the junction."""
 
+import meshio
 import numpy as np
 import pytest
 
@@ -100,6 +101,12 @@ def test_rough_junction_conserves_mass_and_reads_back_from_files(tmp_path):
             flow.step(2e-3)
         assert np.abs(flow.junction_imbalance()).max() <= 1e-12 * q_in
         flow.write_vtu(tmp_path / "gap.vtu")
+        out = meshio.read(tmp_path / "gap.vtu")
+        assert np.array_equal(out.cell_data_dict["pressure"]["quad"], flow.pressure)
+        assert np.array_equal(out.cell_data_dict["wall_shear"]["quad"], flow.wall_shear())
+        assert np.allclose(np.linalg.norm(flow.wall_shear(), axis=1),
+                           6 * MU * np.linalg.norm(flow.velocity, axis=1) / mesh.aperture, rtol=1e-12)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["gap.vtu", "mid.msh", "mid.vtu"]  # no temporary files
     # the same mesh from memory, .msh and .vtu: the same flow (float64 text round trip)
     for q in rates[1:]:
         for name in q:

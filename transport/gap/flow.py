@@ -54,7 +54,10 @@ _INTERIOR, _JUNCTION, _PRESSURE, _VELOCITY = 0, 1, 2, 3
 
 @dataclass(frozen=True)
 class Velocity:
-    """Velocity inlet: gap-averaged speed ``value`` [m/s] *into* the domain (scalar, or one per edge of the group)."""
+    """Velocity inlet: gap-averaged speed ``value`` [m/s] *into* the domain (scalar, or one per edge of the group).
+
+    The inflow of an edge is ``α b l u`` with α and b of the cell inside.
+    """
 
     value: object
 
@@ -125,6 +128,8 @@ class GapFlow:
         self.pressure = np.zeros(k)
         self.junction_pressure = np.zeros(self.n_junctions)
         self.time = 0.0
+        self._c = self._s = None
+        self._residual = np.zeros(k + self.n_junctions)
         self._factor = None
         self._factor_key = None
         self._update_fluxes()
@@ -411,6 +416,8 @@ class GapFlow:
         if name not in self.bc_groups:
             raise ValueError(f"{name!r} has no boundary condition; groups with one: {tuple(self.bc_groups)}")
         kd, links = self.bc_groups[name]
+        if self._c is None:
+            raise RuntimeError("no solve yet: call solve_steady() or step() first")
         if kd == _PRESSURE:
             return self.link_value[links].copy()
         p_a = self.pressure[self.link_a[links]]
