@@ -151,35 +151,41 @@ class GapFlow:
         start = np.concatenate([[0], np.cumsum(m.edge_n_cells)])
         k = m.n_cells
         la, lb, kind, fa, fb, value, edge = [], [], [], [], [], [], []
-        # interior edges
+
+        def add(cell_a, node_b, link_kind, face_a, face_b, val, edges):
+            n = len(cell_a)
+            la.append(cell_a)
+            lb.append(np.broadcast_to(node_b, (n,)))
+            kind.append(np.full(n, link_kind))
+            fa.append(face_a)
+            fb.append(np.broadcast_to(face_b, (n,)))
+            value.append(np.broadcast_to(val, (n,)))
+            edge.append(np.broadcast_to(edges, (n,)))
+            return sum(len(x) for x in la) - n + np.arange(n)  # the new links' indices
+
+        # interior edges: one link between the two cells
         two = np.nonzero(m.edge_n_cells == 2)[0]
         f2 = faces_of_edge[start[two][:, None] + np.arange(2)]
-        la.append(m.face_cell[f2[:, 0]]); lb.append(m.face_cell[f2[:, 1]])
-        kind.append(np.full(len(two), _INTERIOR)); fa.append(f2[:, 0]); fb.append(f2[:, 1])
-        value.append(np.zeros(len(two))); edge.append(two)
+        add(m.face_cell[f2[:, 0]], m.face_cell[f2[:, 1]], _INTERIOR, f2[:, 0], f2[:, 1], 0.0, two)
         # junction edges: a node each, one half-link per cell
         jun = m.junction_edges()
         self.junction_edge = jun
         for j, e in enumerate(jun):
             fs = faces_of_edge[start[e]:start[e + 1]]
-            la.append(m.face_cell[fs]); lb.append(np.full(len(fs), k + j))
-            kind.append(np.full(len(fs), _JUNCTION)); fa.append(fs); fb.append(np.full(len(fs), -1))
-            value.append(np.zeros(len(fs))); edge.append(np.full(len(fs), e))
-        # boundary conditions
+            add(m.face_cell[fs], k + j, _JUNCTION, fs, -1, 0.0, e)
+        # boundary conditions: a half-link per edge to a prescribed pressure or flux
         self.bc_groups = {}
         for name, cond in bc.items():
             es = m.group_edges(name)
-            v = np.broadcast_to(np.asarray(cond.value, dtype=np.float64), np.shape(es)) if np.ndim(cond.value) == 0 \
-                else np.asarray(cond.value, dtype=np.float64)
+            v = np.asarray(cond.value, dtype=np.float64)
+            if v.ndim == 0:
+                v = np.full(es.shape, float(v))
             if v.shape != es.shape or not np.all(np.isfinite(v)):
                 raise ValueError(f"boundary value of {name!r} must be finite, a scalar or one per edge "
                                  f"({len(es)}), got shape {v.shape}")
-            fs = faces_of_edge[start[es]]
-            la.append(m.face_cell[fs]); lb.append(np.full(len(fs), -1))
             kd = _VELOCITY if isinstance(cond, Velocity) else _PRESSURE
-            kind.append(np.full(len(fs), kd)); fa.append(fs); fb.append(np.full(len(fs), -1))
-            value.append(v); edge.append(es)
-            self.bc_groups[name] = (kd, len(np.concatenate(la)) - len(fs) + np.arange(len(fs)))
+            fs = faces_of_edge[start[es]]
+            self.bc_groups[name] = (kd, add(m.face_cell[fs], -1, kd, fs, -1, v, es))
         self.link_a = np.concatenate(la).astype(np.int64)
         self.link_b = np.concatenate(lb).astype(np.int64)
         self.link_kind = np.concatenate(kind)
