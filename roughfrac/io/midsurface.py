@@ -125,6 +125,9 @@ def write_midsurface_vtu(ms, path) -> None:
     mesh = meshio.Mesh(ms.points, [("quad", ms.quads), ("line", ms.lines)], cell_data=cell_data)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".vtu", dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the mode open() would
     try:
         meshio.write(tmp, mesh, file_format="vtu")
         os.replace(tmp, path)

@@ -1,6 +1,7 @@
 """Mid-surface network: geometry of the arms, the shared junction, the gap data, the files and the CLI flag."""
 
 import json
+import os
 
 import meshio
 import numpy as np
@@ -107,6 +108,11 @@ def test_files_round_trip(tmp_path):
     assert np.array_equal(v.cells_dict["line"][lg == LINE_GROUPS.index("junction")], ms.group_lines("junction"))
     assert np.array_equal(v.cell_data_dict["aperture"]["quad"], ms.aperture)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.msh", "m.vtu"]  # no temporary files left
+    # both files get the mode open() would give (0o666 less the umask), not mkstemp's 0o600
+    umask = os.umask(0)
+    os.umask(umask)
+    for name in ("m.msh", "m.vtu"):
+        assert (tmp_path / name).stat().st_mode & 0o777 == 0o666 & ~umask
 
 
 def test_cli_midsurface_flag(tmp_path):

@@ -42,6 +42,9 @@ def write_gap_vtu(path, mesh, fields: dict) -> None:
     out = meshio.Mesh(mesh.points, blocks, cell_data=cell_data)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".vtu", dir=path.parent)
     os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the mode open() would
     try:
         meshio.write(tmp, out, file_format="vtu")
         os.replace(tmp, path)
