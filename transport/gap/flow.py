@@ -299,7 +299,7 @@ class GapFlow:
             cols = np.concatenate([a[inner], b[inner], b[inner], a[inner], a[pres]])
             vals = np.concatenate([c[inner], c[inner], -c[inner], -c[inner], c[pres]])
             mat = coo_matrix((vals, (rows, cols)), shape=(nn, nn)).tocsc()
-            self._factor = splu(mat)
+            self._factor = splu(mat, permc_spec="MMD_AT_PLUS_A")  # symmetric matrix: less fill than COLAMD
             self._factor_key = key
         q_in = self._inlet_flux()
         rhs = _sum_by(a, np.where(inner, -s, 0.0) + np.where(pres, c * self.link_value - s, 0.0) + q_in, nn)
