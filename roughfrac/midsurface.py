@@ -11,7 +11,7 @@ local frame and keeps per cell
   the slope from the cell's corner nodes). Two parallel wall facets a distance
   ``b_y`` apart along y are ``b_y cos(phi)`` apart along their normal, ``phi``
   the facet's tilt from y; for mated walls the two walls are parallel and this
-  is exact per facet; for independent walls it is the gap normal to the mid-surface;
+  is exact per facet (without shear); otherwise it is the gap normal to the mid-surface;
 - ``aperture_y`` : ``b_y`` itself [m];
 - ``mid_offset`` : ``y_mid`` at the cell centre [m], where the mid-surface sits
   along the segment's normal, relative to the segment's plane (0 for planar walls);
