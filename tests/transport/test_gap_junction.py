@@ -111,3 +111,15 @@ def test_rough_junction_conserves_mass_and_reads_back_from_files(tmp_path):
     for q in rates[1:]:
         for name in q:
             assert q[name] == pytest.approx(rates[0][name], rel=1e-12)
+
+
+@pytest.mark.parametrize("cell", [5e-4, 1.7e-3, 5e-3])
+def test_exported_planar_slot_obeys_the_cubic_law(tmp_path, cell):
+    # the whole path: roughfrac walls -> mid-surface -> .msh -> transport; Q = b³ H dp / (12 mu L)
+    spec = FractureSpec(main_length=L, height=H, main_aperture=W, branch_length=0.0)
+    ms = build_midsurface(build_fracture(spec, wall_factory("planar", 5e-4, seed=0)), cell_size=cell)
+    write_midsurface_msh(ms, tmp_path / "slot.msh")
+    flow = GapFlow(read_gap_mesh(tmp_path / "slot.msh"), mu=MU, rho=RHO,
+                   bc={"inlet": Pressure(40.0), "outlet_main": Pressure(0.0)})
+    flow.solve_steady()
+    assert flow.flow_rates()["outlet_main"] == pytest.approx(W**3 * H * 40.0 / (12 * MU * L), rel=1e-6)
