@@ -190,3 +190,29 @@ def test_profile_velocity_for_the_coupling():
     assert u[:, 0] == pytest.approx([0.15, 0.1125, 0.0], rel=1e-9, abs=1e-12)
     with pytest.raises(ValueError, match=r"cells must lie in \[0, 19\]"):
         flow.velocity_at([20], [0.0])
+
+
+def test_changing_void_fraction_solved_by_preconditioned_cg_matches_the_direct_solve():
+    # alpha changes a little every step (a grain cloud drifting along the slot): the pressure is then
+    # solved by CG preconditioned with the earlier factorisation; the same steps with a fresh
+    # factorisation every time (the direct path) must give the same flow, and continuity must hold
+    length, height, b, dt = 0.05, 0.01, 1e-3, 2e-3
+    mesh = slot_mesh(np.linspace(0, length, 26), np.linspace(0, height, 6), b)
+    bc = {"inlet": Velocity(0.05), "outlet_main": Pressure(0.0)}
+    cg, direct = GapFlow(mesh, mu=MU, rho=RHO, bc=bc), GapFlow(mesh, mu=MU, rho=RHO, bc=bc)
+    x = mesh.centre[:, 0]
+    iterations = []
+    for n in range(12):
+        alpha = 1.0 - 0.02 * np.exp(-(((x - 0.01 - 0.002 * n) / 0.005) ** 2))
+        for flow in (cg, direct):
+            flow.set_void_fraction(alpha)
+        direct._factor_key = None  # force a new factorisation: the direct path
+        info = cg.step(dt)
+        direct.step(dt)
+        iterations.append(cg.pcg_iterations)
+        q_in = 0.05 * b * height
+        assert info.continuity_residual <= 1e-12 * q_in
+        assert np.allclose(cg.pressure, direct.pressure, rtol=1e-9, atol=1e-9 * np.abs(direct.pressure).max())
+        assert np.allclose(cg.q_link, direct.q_link, rtol=0, atol=1e-10 * q_in)
+    assert direct.pcg_iterations == 0
+    assert 1 <= max(iterations) <= 10  # the CG path was taken and converged fast

@@ -78,6 +78,54 @@ class StepInfo:
     continuity_residual: float
 
 
+PCG_RTOL = 1e-13
+"""Smallest relative residual (2-norm, against the right-hand side) the preconditioned CG aims at; the
+target is the larger of this and twice the relative residual of the last direct solve (its round-off
+floor: 3e-12 on the 22 500-cell reference network), so CG is as exact as the direct solver."""
+PCG_MAXITER = 30
+PCG_REFACTOR = 10
+"""More CG iterations than this: the factorisation is renewed for the next solve."""
+
+
+def _dot(u: np.ndarray, v: np.ndarray) -> float:
+    """Inner product without BLAS (threaded BLAS level-1 calls on a busy machine cost milliseconds)."""
+    return float(np.add.reduce(u * v))
+
+
+def _pcg(matrix, rhs, x0, precondition, rtol, maxiter):
+    """Preconditioned conjugate gradients for the SPD ``matrix``; ``(x, iterations)`` or ``(None, maxiter)``.
+
+    Stops when the true residual ``|rhs - matrix x|`` is at most ``rtol |rhs|`` (checked, not the
+    recursive one).
+    """
+    bnorm = np.sqrt(_dot(rhs, rhs))
+    if bnorm == 0.0:
+        return np.zeros_like(rhs), 0
+    x = x0.copy()
+    r = rhs - matrix @ x
+    z = precondition(r)
+    p = z.copy()
+    rz = _dot(r, z)
+    for it in range(maxiter + 1):
+        if np.sqrt(_dot(r, r)) <= rtol * bnorm:
+            true = rhs - matrix @ x
+            if np.sqrt(_dot(true, true)) <= rtol * bnorm:
+                return x, it
+            r = true  # the recursive residual drifted: restart from the true one
+            z = precondition(r)
+            p = z.copy()
+            rz = _dot(r, z)
+        ap = matrix @ p
+        step = rz / _dot(p, ap)
+        x += step * p
+        r -= step * ap
+        z = precondition(r)
+        rz_new = _dot(r, z)
+        p = z + (rz_new / rz) * p
+        rz = rz_new
+    return None, maxiter
+
+
 def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
     """``out[i] = sum of values[index == i]``, (n,) or (n, 3) (np.bincount; np.add.at is slower)."""
     if values.ndim == 1:
@@ -132,6 +180,9 @@ class GapFlow:
         self._residual = np.zeros(k + self.n_junctions)
         self._factor = None
         self._factor_key = None
+        self._matrix_key = None
+        self._direct_residual = 0.0
+        self.pcg_iterations = 0
         self._update_fluxes()
 
     # ------------------------------------------------------------------ setup
@@ -294,18 +345,35 @@ class GapFlow:
         inner = b >= 0
         pres = kind == _PRESSURE
         vel = kind == _VELOCITY
-        if self._factor_key != key:
-            rows = np.concatenate([a[inner], b[inner], a[inner], b[inner], a[pres]])
-            cols = np.concatenate([a[inner], b[inner], b[inner], a[inner], a[pres]])
-            vals = np.concatenate([c[inner], c[inner], -c[inner], -c[inner], c[pres]])
-            mat = coo_matrix((vals, (rows, cols)), shape=(nn, nn)).tocsc()
-            self._factor = splu(mat, permc_spec="MMD_AT_PLUS_A")  # symmetric matrix: less fill than COLAMD
-            self._factor_key = key
         q_in = self._inlet_flux()
         rhs = _sum_by(a, np.where(inner, -s, 0.0) + np.where(pres, c * self.link_value - s, 0.0) + q_in, nn)
         rhs += _sum_by(b[inner], s[inner], nn)
         rhs[:k] -= storage
-        p = self._factor.solve(rhs)
+        if self._matrix_key != key:
+            rows = np.concatenate([a[inner], b[inner], a[inner], b[inner], a[pres]])
+            cols = np.concatenate([a[inner], b[inner], b[inner], a[inner], a[pres]])
+            vals = np.concatenate([c[inner], c[inner], -c[inner], -c[inner], c[pres]])
+            self._matrix = coo_matrix((vals, (rows, cols)), shape=(nn, nn)).tocsr()
+            self._matrix_key = key
+        p = None
+        self.pcg_iterations = 0
+        if self._factor_key != key and self._factor_key is not None and self._factor_key[0] == key[0]:
+            # same kind of solve and dt, another void fraction: conjugate gradients preconditioned by
+            # the factorisation of the earlier matrix (alpha changes little per step), else refactorise
+            x0 = np.concatenate([self.pressure, self.junction_pressure])
+            rtol = max(PCG_RTOL, 2.0 * self._direct_residual)
+            p, its = _pcg(self._matrix, rhs, x0, self._factor.solve, rtol, PCG_MAXITER)
+            self.pcg_iterations = its
+            if p is None or its > PCG_REFACTOR:
+                self._factor_key = None  # factorise this matrix now (p None) or for the next solve
+        if p is None:
+            if self._factor_key != key:
+                self._factor = splu(self._matrix.tocsc(), permc_spec="MMD_AT_PLUS_A")  # less fill than COLAMD
+                self._factor_key = key
+            p = self._factor.solve(rhs)
+            res = rhs - self._matrix @ p
+            bnorm = np.sqrt(_dot(rhs, rhs))
+            self._direct_residual = float(np.sqrt(_dot(res, res)) / bnorm) if bnorm > 0 else 0.0
         self.pressure = p[:k].copy()
         self.junction_pressure = p[k:].copy()
         pb = np.where(inner, p[np.maximum(b, 0)], np.where(pres, self.link_value, 0.0))
@@ -399,7 +467,7 @@ class GapFlow:
         s = bl * r * u_star
         m = self.mesh
         storage = m.area * m.aperture * (self.alpha - self._alpha_prev) / dt
-        self._solve(c, s, storage, ("step", float(dt), self.alpha.tobytes()))
+        self._solve(c, s, storage, (("step", float(dt)), self.alpha.tobytes()))
         self._alpha_prev = self.alpha.copy()
         self.time += dt
         return StepInfo(float(dt), float(courant), float(np.max(np.abs(self._residual))))
