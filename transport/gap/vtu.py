@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from ..io.atomic import atomic_path
 
 __all__ = ["write_gap_vtu"]
 
@@ -40,15 +40,5 @@ def write_gap_vtu(path, mesh, fields: dict) -> None:
             raise ValueError(f"field {name!r} has {v.shape[0]} values; the mesh has {mesh.n_cells} cells")
         cell_data[name] = [np.ascontiguousarray(v[mk]) for mk in masks]
     out = meshio.Mesh(mesh.points, blocks, cell_data=cell_data)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".vtu", dir=path.parent)
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the mode open() would
-    try:
+    with atomic_path(path, ".vtu") as tmp:
         meshio.write(tmp, out, file_format="vtu")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.remove(tmp)
-        raise
