@@ -160,11 +160,12 @@ def _accepted(i, key, slots_key, n_acc):
 
 
 @njit(cache=True, parallel=True)
-def mesh_wall_forces(pos, vel, omega, radius, mass, tstart, tlist, vertices, faces, tri_edges, edge_v,
+def mesh_wall_forces(pos, vel, omega, radius, mass, tstart, tlist, vertices, faces, tri_edges, edge_v, tri_p, tri_n,
                      old_key, old_hist, old_norm, new_key, new_hist, new_norm, gap, fadd, tadd, fext, text,
                      y_star, g_star, beta, mu, mu_r, roll_model, dt):
     """Contacts of every grain with its nearby triangles; ``fadd = fext + F_mesh`` (same for torque).
 
+    ``tri_p``, ``tri_n`` (n_faces, 3): a vertex and the unit normal of each triangle.
     Contact slots: ``*_key (n, S)`` int64 (``3 id + kind``, -1 empty), ``*_hist (n, S, 6)``
     (shear xyz, rolling torque xyz), ``*_norm (n, S, 3)``, ``gap (n, S)`` scratch; the old slots are read,
     the new ones written (the caller swaps them). Returns (contacts, overflowing grains).
@@ -181,15 +182,29 @@ def mesh_wall_forces(pos, vel, omega, radius, mass, tstart, tlist, vertices, fac
             new_key[i, s] = -1
         n_acc = 0
         ri = radius[i]
-        # three passes: faces, then edges, then vertices (see module docstring)
+        need_edges = False
+        need_vertices = False
+        # three passes: faces, then edges, then vertices (see module docstring); the later passes
+        # run only if the first saw a touching edge or vertex
         for kind in range(3):
+            if (kind == EDGE and not need_edges) or (kind == VERTEX and not need_vertices):
+                continue
             for q in range(tstart[i], tstart[i + 1]):
                 t = tlist[q]
+                # the plane of the triangle first: most listed triangles are out of reach
+                hp = ((pos[i, 0] - tri_p[t, 0]) * tri_n[t, 0] + (pos[i, 1] - tri_p[t, 1]) * tri_n[t, 1]
+                      + (pos[i, 2] - tri_p[t, 2]) * tri_n[t, 2])
+                if hp >= ri or hp <= -ri:
+                    continue
                 d, dx, dy, dz, feat = _triangle_distance(i, t, pos, vertices, faces)
                 if d >= ri or d == 0.0:
                     continue
                 if kind == FACE:
                     if feat != 0:
+                        if feat < 4:
+                            need_edges = True
+                        else:
+                            need_vertices = True
                         continue
                     key = 3 * t
                 elif kind == EDGE:

@@ -413,6 +413,7 @@ class DEM:
             m = self.mesh
             mc, over = MK.mesh_wall_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.tstart,
                                            self.tlist, m.vertices, m.faces, m.tri_edges, m.edge_vertices,
+                                           m.face_points, m.face_normals,
                                            self.mkey, self.mhist, self.mnorm, self._mkey_new, self._mhist_new,
                                            self._mnorm_new, self._mgap, self.fadd, self.tadd, self.fext, self.text,
                                            y_star, g_star, beta, mu, mu_r, roll, self.dt)

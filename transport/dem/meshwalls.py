@@ -54,6 +54,9 @@ class TriangleWalls:
         object.__setattr__(self, "faces", f)
         object.__setattr__(self, "tri_edges", np.ascontiguousarray(inverse.reshape(-1, 3), dtype=np.int64))
         object.__setattr__(self, "edge_vertices", np.ascontiguousarray(edge_v, dtype=np.int64))
+        normal = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+        object.__setattr__(self, "face_points", np.ascontiguousarray(v[f[:, 0]]))
+        object.__setattr__(self, "face_normals", np.ascontiguousarray(normal / area2[:, None]))
 
     @property
     def n_faces(self) -> int:
