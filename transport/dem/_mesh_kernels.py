@@ -121,7 +121,7 @@ def _triangle_distance(i, t, pos, vertices, faces):
 
 
 @njit(cache=True, parallel=True)
-def near_triangles(pos, radius, skin, vertices, faces, lo, cell, dims, cstart, citems):
+def near_triangles(pos, radius, skin, vertices, faces, tri_p, tri_n, lo, cell, dims, cstart, citems):
     """CSR per grain of the triangles within ``r + skin`` of its centre (candidates until the next rebuild)."""
     n = pos.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
@@ -140,10 +140,15 @@ def near_triangles(pos, radius, skin, vertices, faces, lo, cell, dims, cstart, c
                 continue  # outside the mesh's grown box: no triangle within reach
             c = cx + nx * (cy + ny * cz)
             k = 0
+            reach = radius[i] + skin
             for q in range(cstart[c], cstart[c + 1]):
                 t = citems[q]
+                hp = ((pos[i, 0] - tri_p[t, 0]) * tri_n[t, 0] + (pos[i, 1] - tri_p[t, 1]) * tri_n[t, 1]
+                      + (pos[i, 2] - tri_p[t, 2]) * tri_n[t, 2])
+                if hp >= reach or hp <= -reach:
+                    continue
                 d = _triangle_distance(i, t, pos, vertices, faces)[0]
-                if d < radius[i] + skin:
+                if d < reach:
                     if phase == 1:
                         out[start[i] + k] = t
                     k += 1

@@ -378,8 +378,10 @@ class DEM:
             self.wnear = np.zeros(self.n, np.int64)
         if self.mesh is not None:
             lo_m, cell_m, dims_m = self._mesh_grid
-            self.tstart, self.tlist = MK.near_triangles(self.pos, self.radius, self.skin, self.mesh.vertices,
-                                                        self.mesh.faces, lo_m, cell_m, dims_m, *self._mesh_cells)
+            m = self.mesh
+            self.tstart, self.tlist = MK.near_triangles(self.pos, self.radius, self.skin, m.vertices, m.faces,
+                                                        m.face_points, m.face_normals, lo_m, cell_m, dims_m,
+                                                        *self._mesh_cells)
         else:
             self.tstart, self.tlist = np.zeros(self.n + 1, np.int64), np.zeros(0, np.int64)
 
