@@ -122,3 +122,9 @@ def test_mesh_from_stl_file(tmp_path):
     meshio.write(path, meshio.Mesh(g.vertices, [("triangle", g.faces)]))
     back = TriangleWalls.from_file(path)
     assert back.n_faces == g.n_faces
+
+
+def test_a_domain_that_does_not_close_is_refused():
+    m = material()
+    with pytest.raises(ValueError, match="do not close the domain: 24 edges"):
+        DEM([[0, 0, 1e-3]], [[0, 0, 0]], [[0, 0, 0]], [R], m, None, 1e-6, mesh=grid_plane(), domain=grid_plane())

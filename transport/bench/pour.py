@@ -58,14 +58,13 @@ def pour(mesh: TriangleWalls, fill_lo, fill_hi, n: int, radius: float, material:
     pos = random_fill(fill_lo, fill_hi, np.full(n, radius), rng=rng)
     dt = dt_fraction * rayleigh_time(radius, material)
     dem = DEM(pos, np.zeros_like(pos), np.zeros_like(pos), np.full(n, radius), material, None, dt, mesh=mesh,
-              skin=0.5 * radius)
+              domain=mesh, skin=0.5 * radius)
     stats = dem.run(steps, progress=progress)
-    inside = mesh.contains(dem.pos)
     bed = float(np.percentile(dem.pos[:, 2] + dem.radius, 99))  # the bed surface (top 1 % of grains)
     margin = 4 * radius if bulk_margin is None else bulk_margin
     lo = np.asarray(fill_lo, float) + margin
     hi = np.array([fill_hi[0] - margin, fill_hi[1] - margin, bed - margin])
     lo[2] = mesh.vertices[:, 2].min() + margin
     phi = bulk_packing_fraction(dem.pos, dem.radius, lo, hi) if np.all(hi > lo) else float("nan")
-    return PourResult(n, steps, int(np.sum(~inside)), phi, bed, sum(dem.kinetic_energy()),
+    return PourResult(n, steps, dem.escaped(), phi, bed, sum(dem.kinetic_energy()),
                       stats.particle_steps_per_s, dem)

@@ -107,6 +107,9 @@ class DEM:
     periodic : PeriodicBox, optional
     servo : ServoWall, optional
         One planar wall moved to hold a normal load.
+    domain : TriangleWalls, optional
+        A closed surface the grains must stay inside (refused if it does not close); a grain
+        outside its bounding box stops the run, :meth:`escaped` counts grains outside it.
     skin : float [m]
         Neighbour-list skin (default: the smallest radius).
     gravity : (3,) [m/s²]
@@ -117,7 +120,8 @@ class DEM:
 
     def __init__(self, position, velocity, omega, radius, material: Material, walls: PlaneWalls | None, dt: float,
                  *, mesh: TriangleWalls | None = None, clumps: Clumps | None = None,
-                 periodic: PeriodicBox | None = None, servo: ServoWall | None = None, skin: float | None = None,
+                 periodic: PeriodicBox | None = None, servo: ServoWall | None = None,
+                 domain: TriangleWalls | None = None, skin: float | None = None,
                  gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2):
         if not isinstance(material, Material):
             raise TypeError(f"material must be a Material, got {type(material).__name__}")
@@ -130,6 +134,9 @@ class DEM:
             raise TypeError(f"mesh must be TriangleWalls, got {type(mesh).__name__}")
         if servo is not None and not (0 <= servo.wall < len(walls)):
             raise ValueError(f"servo wall {servo.wall} must index one of the {len(walls)} planar walls")
+        if domain is not None:
+            domain.check_closed()
+        self.domain = domain
         self.material = material
         self.gravity = np.asarray(gravity, dtype=np.float64).reshape(3)
         self.mesh = mesh
@@ -473,6 +480,13 @@ class DEM:
             if overlap[k] > MAX_OVERLAP_FRACTION:
                 return (f"grains {int(self.pid[rows[k]]) + 1} and {int(self.pid[self.nbr[k]]) + 1} overlap by "
                         f"{overlap[k]:.3g} of a diameter (> {MAX_OVERLAP_FRACTION}): dt too large or contacts too soft")
+        if getattr(self, "domain", None) is not None:
+            lo = self.domain.vertices.min(axis=0)
+            hi = self.domain.vertices.max(axis=0)
+            out = np.nonzero(np.any((self.pos < lo) | (self.pos > hi), axis=1))[0]
+            if out.size:
+                return (f"grain {int(self.pid[out[0]]) + 1} left the domain (at {self.pos[out[0]].tolist()} m, "
+                        f"outside {lo.tolist()}..{hi.tolist()}); {out.size} grains outside")
         if len(self.wall_p):
             dist = np.einsum("iwc,wc->iw", self.pos[:, None, :] - self.wall_p[None, :, :], self.wall_n)
             depth = (self.radius[:, None] - dist) / (2 * self.radius[:, None])
@@ -518,6 +532,12 @@ class DEM:
         if problem:
             raise BlowUpError(f"after {n_steps} steps: {problem}")
         return stats
+
+    def escaped(self) -> int:
+        """Grains (sphere centres) outside the closed ``domain`` surface (0 without one)."""
+        if self.domain is None:
+            return 0
+        return int(np.sum(~self.domain.contains(self.pos)))
 
     # ------------------------------------------------- insertion and removal
 
@@ -622,7 +642,8 @@ class DEM:
 
     @classmethod
     def load_checkpoint(cls, path, material: Material, *, mesh: TriangleWalls | None = None,
-                        periodic: PeriodicBox | None = None, servo: ServoWall | None = None) -> "DEM":
+                        periodic: PeriodicBox | None = None, servo: ServoWall | None = None,
+                        domain: TriangleWalls | None = None) -> "DEM":
         """A DEM continued from :meth:`save_checkpoint` (give the same material, mesh, periodic box, servo)."""
         with np.load(path) as data:
             d = {k: data[k] for k in data.files}
@@ -633,7 +654,7 @@ class DEM:
         self.material = material
         self._law = (material.y_star, material.g_star, material.beta, material.friction,
                      material.rolling_friction, material.rolling_code, material.cohesion_energy_density)
-        self.mesh, self.periodic, self.servo = mesh, periodic, servo
+        self.mesh, self.periodic, self.servo, self.domain = mesh, periodic, servo, domain
         for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS:
             setattr(self, name, np.ascontiguousarray(d[name]))
         for name in ("wall_p", "wall_n", "wall_v", "wall_ref", "gravity", "period"):

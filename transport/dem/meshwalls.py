@@ -106,6 +106,16 @@ class TriangleWalls:
             out[s:s + chunk] = np.abs(w) > 0.5
         return out
 
+    def check_closed(self) -> None:
+        """Raise ``ValueError`` naming the open edges if the surface does not close a volume."""
+        use = np.bincount(self.tri_edges.ravel(), minlength=self.edge_vertices.shape[0])
+        bad = np.nonzero(use != 2)[0]
+        if bad.size:
+            a, b = self.vertices[self.edge_vertices[bad[0]]]
+            raise ValueError(f"the walls do not close the domain: {bad.size} edges are used by {use[bad[0]]} "
+                             f"triangle(s) instead of 2, e.g. the edge from {a.tolist()} to {b.tolist()} m "
+                             "(close it with more walls, or give open wall patches as `mesh` only)")
+
     def open_edges(self) -> int:
         """Edges used by one triangle only (0 for a closed surface)."""
         return int(np.sum(np.bincount(self.tri_edges.ravel(), minlength=self.edge_vertices.shape[0]) == 1))
