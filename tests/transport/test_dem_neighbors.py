@@ -76,3 +76,34 @@ def test_forced_rebuilds_do_not_change_the_trajectory():
     assert np.abs(a.hist).sum() > 0  # contacts with history exist
     assert np.allclose(sa["position"], sb["position"], rtol=0, atol=1e-12)
     assert np.allclose(sa["velocity"], sb["velocity"], rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("periodic", [False, True])
+def test_cell_list_with_clumps_and_periodic_axes_equals_brute_force(periodic):
+    # spheres of one clump are never neighbours; periodic axes use the minimum image
+    rng = np.random.default_rng(11)
+    n = 500
+    box = np.array([6e-3, 5e-3, 7e-3])
+    pos = rng.uniform(0, box, size=(n, 3))
+    radius = rng.uniform(1e-4, 3e-4, size=n)
+    body = np.where(rng.random(n) < 0.6, rng.integers(0, 60, n), -1)  # 60 "clumps" of random spheres
+    period = np.array([6e-3, 0.0, 7e-3]) if periodic else np.zeros(3)
+    skin = 1e-4
+    cell = 2 * radius.max() + skin
+    lo = np.where(period > 0, 0.0, pos.min(axis=0) - 1e-12)
+    dims = np.maximum(1, np.ceil((pos.max(axis=0) + 1e-12 - lo) / cell).astype(np.int64))
+    dims = np.where(period > 0, (period // cell).astype(np.int64), dims)
+    order, cid = K.cell_order(pos, lo, cell, dims)
+    start, nbr, _, _ = K.build_half_list(pos[order], radius[order], skin, lo, cell, dims, cid, body[order], period)
+    fast = {tuple(sorted((int(order[i]), int(order[j])))) for i in range(n) for j in nbr[start[i]:start[i + 1]]}
+    brute = set()
+    for i in range(n):
+        for j in range(i + 1, n):
+            if body[i] >= 0 and body[i] == body[j]:
+                continue
+            d = pos[i] - pos[j]
+            d -= period * np.round(d / np.where(period > 0, period, 1.0))
+            if np.linalg.norm(d) < radius[i] + radius[j] + skin:
+                brute.add((i, j))
+    assert fast == brute
+    assert len(brute) > 100
