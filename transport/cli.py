@@ -3,6 +3,7 @@
     transport bench slot-settle [--init DATA] [--n 20000] [--steps 20000] [--threads N]
                                 [--rolling cdt|epsd2] [--dump FILE]
     transport dry-run CONFIG.toml [--cells N] [--json]
+    transport run CONFIG.toml -o RUN_DIR [--resume] [--force] [--duration S]
 
 Errors end with exit code 2 and one line on stderr.
 """
@@ -51,6 +52,16 @@ def _parser() -> argparse.ArgumentParser:
                          "tolerance and ok for each; exit 1 if any fails.")
     vd.add_argument("cases", nargs="*", help="case names (default: all)")
     vd.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
+    r = sub.add_parser("run", help="run a config (TOML): inject, carry, deposit; writes a run folder",
+                       description="Build the fracture of CONFIG.toml (with roughfrac), inject proppant into the "
+                       "gap-averaged flow and run the coupled DEM; writes RUN_DIR/ (config copy, timeseries.csv, "
+                       "snapshots/*.vtu, checkpoint/, metrics.json, bed_profiles.png). Keys: docs/studies.md.")
+    r.add_argument("config", help="run configuration, .toml")
+    r.add_argument("-o", "--out", required=True, help="run folder")
+    r.add_argument("--resume", action="store_true", help="continue from RUN_DIR/checkpoint")
+    r.add_argument("--force", action="store_true", help="overwrite an existing run folder")
+    r.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the config's)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
     dr = sub.add_parser("dry-run", help="validate a run config (TOML) and estimate its cost",
                         description="Read and validate CONFIG.toml (keys: docs/studies.md), then print the grains it "
                         "injects, the DEM step and where it comes from, the steps, the particle-steps (an upper bound: "
@@ -76,6 +87,50 @@ def _dry_run(args) -> int:
         print(json.dumps(dataclasses.asdict(est)))
     else:
         print("\n".join(est.lines()))
+    return 0
+
+
+def _geometry(cfg):
+    """The fracture of a config as arrays (the one place transport calls roughfrac: the edge)."""
+    import numpy as np
+    from roughfrac.midsurface import build_midsurface
+    from roughfrac.solids import FractureSpec, build_fracture
+    from roughfrac.walls import wall_factory
+
+    from .runconfig import FractureGeometry
+    from .runner import GeometryArrays
+
+    g = cfg.geometry
+    if not isinstance(g, FractureGeometry):
+        raise ValueError("transport run builds its geometry from [geometry.fracture] so far; a mesh file "
+                         "geometry needs the mid-surface too (roughfrac fracture --midsurface)")
+    spec = FractureSpec(**g.spec_fields())
+    make = wall_factory(g.walls, g.spacing, seed=g.seed, jrc=g.jrc if g.corr_length is None else None,
+                        corr_length=g.corr_length, rms=g.rms, mated=g.mated, shear=g.shear)
+    sys.stderr.write(f"building the fracture ({g.walls} walls, {g.angle_deg:g} deg) with roughfrac ...\n")
+    fracture = build_fracture(spec, make)
+    mesh = fracture.mesh
+    wall_ids = [mesh.patch_names.index(p) for p in ("wall_main", "wall_branch") if p in mesh.patch_names]
+    faces = mesh.faces[np.isin(mesh.patch, wall_ids)]
+    mid = build_midsurface(fracture, cell_size=g.cell_size or max(g.spacing, 2e-3))
+    groups = {name: mid.lines[mid.line_group == k] for k, name in enumerate(mid.group_names)}
+    return GeometryArrays(mesh.vertices, faces, mid.points, mid.quads, mid.aperture, mid.mid_offset, groups)
+
+
+def _run(args) -> int:
+    from .runconfig import load_config
+    from .runner import check_run_dir, run
+
+    cfg = load_config(args.config)
+    if args.duration is not None and not args.duration > 0:
+        raise ValueError(f"--duration {args.duration} must be > 0 [s]")
+    check_run_dir(args.out, resume=args.resume, force=args.force)
+    geo = _geometry(cfg)
+    metrics = run(cfg, geo, args.out, resume=args.resume, force=args.force, duration=args.duration,
+                  progress=not args.quiet)
+    led = metrics["ledger"]
+    print(f"{args.out}: t = {metrics['time_s']:.4g} s, inserted {led['inserted']}, in the fracture "
+          f"{led['present']}, exited {led['exited']}")
     return 0
 
 
@@ -164,6 +219,8 @@ def main(argv=None) -> int:
             return _verify_dem(args)
         if args.command == "dry-run":
             return _dry_run(args)
+        if args.command == "run":
+            return _run(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

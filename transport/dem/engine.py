@@ -113,6 +113,9 @@ class DEM:
     skin : float [m]
         Neighbour-list skin (default: the smallest radius).
     gravity : (3,) [m/s²]
+    min_radius : float [m], optional
+        The smallest grain the DEM will hold (needed to start without grains: it sets the dt
+        check, the skin and the cells; grains inserted later are checked against it).
     """
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
@@ -122,7 +125,7 @@ class DEM:
                  *, mesh: TriangleWalls | None = None, clumps: Clumps | None = None,
                  periodic: PeriodicBox | None = None, servo: ServoWall | None = None,
                  domain: TriangleWalls | None = None, skin: float | None = None,
-                 gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2):
+                 gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2, min_radius: float | None = None):
         if not isinstance(material, Material):
             raise TypeError(f"material must be a Material, got {type(material).__name__}")
         walls = PlaneWalls.none() if walls is None else walls
@@ -157,8 +160,12 @@ class DEM:
         spheres = self._sphere_rows(position, velocity, omega, radius)
         bodies = self._clump_rows(clumps) if clumps is not None and len(clumps) else None
         r_all = np.concatenate([spheres["radius"]] + ([bodies[1]["radius"]] if bodies else []))
-        if r_all.size == 0:
-            raise ValueError("the DEM needs at least one grain")
+        if r_all.size == 0 and min_radius is None:
+            raise ValueError("a DEM without grains needs min_radius (the smallest grain it will hold) [m]")
+        if min_radius is not None:
+            if not min_radius > 0:
+                raise ValueError(f"min_radius = {min_radius!r} must be > 0 [m]")
+            r_all = np.append(r_all, float(min_radius))
         r_min = float(r_all.min())
         t_r = rayleigh_time(r_min, material)
         limit = stability_limit(r_min, material, MAX_OVERLAP_FRACTION)
@@ -340,8 +347,8 @@ class DEM:
             old = (self.pid, self.start, self.nbr, self.hist)
         self._wrap()
         cell = 2.0 * self._r_max + self.skin
-        lo = self.pos.min(axis=0) - 1e-12
-        hi = self.pos.max(axis=0) + 1e-12
+        lo = (self.pos.min(axis=0) if self.n else np.zeros(3)) - 1e-12
+        hi = (self.pos.max(axis=0) if self.n else np.zeros(3)) + 1e-12
         dims = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64))
         for a in range(3):
             if self.period[a] > 0:
@@ -467,6 +474,8 @@ class DEM:
         if not (np.all(np.isfinite(self.pos)) and np.all(np.isfinite(self.vel)) and np.all(np.isfinite(self.omega))):
             bad = int(np.nonzero(~np.isfinite(self.pos).all(axis=1) | ~np.isfinite(self.vel).all(axis=1))[0][0])
             return f"grain {int(self.pid[bad]) + 1} has a NaN or infinite position or velocity"
+        if self.n == 0:
+            return None
         rows = np.repeat(np.arange(self.n), np.diff(self.start))
         if self.nbr.size:
             d = self.pos[rows] - self.pos[self.nbr]
@@ -591,8 +600,6 @@ class DEM:
         count = int(spheres_mask.sum() + clumps_mask.sum())
         if count == 0:
             return 0
-        if count == self.n_grains:
-            raise ValueError("removing every grain: the DEM needs at least one grain")
         old = (self.pid, self.start, self.nbr, self.hist)
         drop = spheres_mask.copy()
         if len(self.bmass):

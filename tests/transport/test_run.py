@@ -1,0 +1,61 @@
+"""``transport run`` end to end on a tiny fracture: ledger, determinism, resume, CLI errors."""
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from transport.cli import _geometry, main
+from transport.runconfig import load_config
+from transport.runner import run
+
+CONFIG = Path(__file__).parent / "data" / "tiny_run.toml"
+
+
+@pytest.fixture(scope="module")
+def setup():
+    cfg = load_config(CONFIG)
+    return cfg, _geometry(cfg)
+
+
+def rows(folder):
+    with open(folder / "timeseries.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def test_run_keeps_the_ledger_and_is_deterministic(setup, tmp_path):
+    cfg, geo = setup
+    a = run(cfg, geo, tmp_path / "a", progress=False)
+    b = run(cfg, geo, tmp_path / "b", progress=False)
+    assert a == b  # same config and seed: identical metrics
+    assert a["ledger"]["inserted"] > 0
+    for r in rows(tmp_path / "a"):  # inserted = present + exited, in every row
+        exited = sum(int(v) for k, v in r.items() if k.startswith("exited_"))
+        assert int(r["injected"]) == int(r["present"]) + exited
+    assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bed_profiles.png", "checkpoint", "config.toml",
+                                                                  "metrics.json", "snapshots", "timeseries.csv"]
+    # the clean-fluid inflow is the configured rate (inlet velocity x inlet area) before grains arrive
+    q_in = -float(rows(tmp_path / "a")[0]["flow_inlet_m3s"])
+    assert q_in == pytest.approx(cfg.clean_rate, rel=1e-9)
+
+
+def test_resumed_run_ends_identical_to_the_uninterrupted_one(setup, tmp_path):
+    cfg, geo = setup
+    full = run(cfg, geo, tmp_path / "full", progress=False)
+    run(cfg, geo, tmp_path / "cut", progress=False, duration=0.002)  # stopped after the 1.5 ms checkpoint
+    resumed = run(cfg, geo, tmp_path / "cut", progress=False, resume=True)
+    assert resumed == full
+    assert rows(tmp_path / "cut") == rows(tmp_path / "full")
+
+
+def test_existing_run_folder_is_not_overwritten(setup, tmp_path, capsys):
+    out = tmp_path / "r"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    assert main(["run", str(CONFIG), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "exists and is not empty" in err and err.count("\n") == 1
+    assert (out / "keep.txt").exists()
+    assert main(["run", str(CONFIG), "-o", str(tmp_path / "none"), "--resume"]) == 2

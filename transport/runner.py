@@ -1,0 +1,223 @@
+"""``transport run``: a validated config + the geometry's arrays -> a run folder.
+
+The run folder holds ``config.toml`` (a copy), ``timeseries.csv``, ``snapshots/``
+(grains ``.vtu`` and the fluid on the mid-surfaces ``.vtu``), ``checkpoint/``
+(the latest, written atomically file by file; ``--resume`` continues from it)
+and, at the end, ``metrics.json`` and ``bed_profiles.png``. The geometry comes in
+as arrays (``transport.cli`` builds it with roughfrac at the edge).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import shutil
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .config import rayleigh_time, recommended_dt
+from .dem import DEM, TriangleWalls
+from .dem.insertion import FaceInserter
+from .gap.flow import GapFlow, Pressure, Velocity
+from .gap.mesh import GapMesh
+from .injection import Injector
+from .io.atomic import write_atomic
+from .io.vtk import write_particles_vtu
+from .metrics import deposition
+from .runconfig import RunConfig
+from .simulation import Domain, Every, Simulation
+
+__all__ = ["GeometryArrays", "build_simulation", "check_run_dir", "run"]
+
+
+@dataclass(frozen=True)
+class GeometryArrays:
+    """The fracture as plain arrays: wall triangles and the mid-surface network (cells, aperture, groups)."""
+
+    wall_vertices: np.ndarray
+    wall_faces: np.ndarray
+    mid_points: np.ndarray
+    mid_cells: np.ndarray
+    mid_aperture: np.ndarray
+    mid_offset: np.ndarray
+    mid_groups: dict
+
+
+def _dt(cfg: RunConfig) -> float:
+    r_min = min(cfg.diameters) / 2
+    m = cfg.particles.material
+    return cfg.run.dt if cfg.run.dt is not None else recommended_dt(r_min, m, cfg.run.max_impact_speed)
+
+
+def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
+    """The coupled system of a config at time 0 (no grains yet)."""
+    layout = cfg.layout()
+    walls = TriangleWalls(geo.wall_vertices, geo.wall_faces)
+    r_min = min(cfg.diameters) / 2
+    r_max = max(cfg.diameters) / 2
+    dt = _dt(cfg)
+    material = cfg.particles.material
+    dem = DEM(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), material, None, dt,
+              mesh=walls, min_radius=r_min, skin=0.5 * r_min)
+    dem._r_max = max(dem._r_max, r_max)
+    dem._bin_mesh()
+    # the inlet slab: x in [0, depth], between the walls' innermost points there
+    depth = 4 * r_max
+    near = geo.wall_vertices[geo.wall_vertices[:, 0] <= depth + 1e-12]
+    front = float(near[near[:, 1] < 0, 1].max())
+    back = float(near[near[:, 1] > 0, 1].min())
+    inlet = FaceInserter(origin=[0.0, front, 0.0], edge_u=[0.0, back - front, 0.0],
+                         edge_v=[0.0, 0.0, layout.height], normal=[1.0, 0.0, 0.0], depth=depth)
+    mesh = GapMesh.from_arrays(geo.mid_points, geo.mid_cells, geo.mid_aperture, groups=geo.mid_groups,
+                               mid_offset=geo.mid_offset)
+    u_in = cfg.inlet_velocity
+    outlets = {name: Pressure(0.0) for name in geo.mid_groups if name.startswith("outlet")}
+    # the inlet speed that carries the clean-fluid rate through the rough inlet (sum of b l over its edges)
+    unit = GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density, bc={"inlet": Velocity(1.0), **outlets})
+    unit.solve_steady()
+    u_edge = cfg.clean_rate / -unit.flow_rates()["inlet"]
+    fluid = GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
+                    bc={"inlet": Velocity(u_edge), **outlets})
+    injector = Injector(cfg.injection.stages, cfg.particles.density)
+    return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,
+                      rho_f=cfg.fluid.density, mu_f=cfg.fluid.viscosity, n_sub=cfg.run.dem_steps_per_fluid_step,
+                      rng=np.random.default_rng(cfg.run.seed), inlet_speed=u_in)
+
+
+def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -> None:
+    done = sim.time / duration
+    rate = (sim.time - t_sim0) / max(time.perf_counter() - t_wall0, 1e-9)
+    eta = (duration - sim.time) / rate if rate > 0 else float("inf")
+    bar = "#" * int(30 * done) + "-" * (30 - int(30 * done))
+    sys.stderr.write(f"\r[{bar}] t = {sim.time:.3f}/{duration:g} s  grains {sim.dem.n_grains}  "
+                     f"ETA {eta / 60:.1f} min ")
+    sys.stderr.flush()
+
+
+def _write_csv(path: Path, rows: list) -> None:
+    def write(stream):
+        text = io.StringIO()
+        w = csv.DictWriter(text, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+        stream.write(text.getvalue().encode())
+
+    write_atomic(path, write)
+
+
+def _metrics(sim: Simulation, cfg: RunConfig) -> dict:
+    g = sim.dem.grains()
+    dep = deposition(g["position"], g["velocity"], g["radius"], g["mass"], cfg.layout(),
+                     bin_width=cfg.metrics.bin_width, criteria=cfg.metrics.criteria,
+                     front_min_count=cfg.metrics.front_min_count, dune_window=cfg.metrics.dune_window)
+    out = dep.to_dict()
+    out["time_s"] = sim.time
+    out["ledger"] = {"inserted": int(sim.dem.ledger.inserted), "present": int(sim.dem.n_grains),
+                     "exited": dict(sim.exited)}
+    return out
+
+
+def _plot(sim: Simulation, cfg: RunConfig, path: Path, rows: list) -> None:
+    try:
+        import matplotlib
+    except ImportError:
+        return
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    g = sim.dem.grains()
+    dep = deposition(g["position"], g["velocity"], g["radius"], g["mass"], cfg.layout(),
+                     bin_width=cfg.metrics.bin_width, criteria=cfg.metrics.criteria)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    for s in dep.segments:
+        prof = s.profile
+        axes[0].step(prof.bin_centres * 1e3, np.asarray(prof.height) * 1e3, where="mid", label=s.segment)
+    axes[0].set_xlabel("distance along the segment [mm]")
+    axes[0].set_ylabel("bed height [mm]")
+    axes[0].legend()
+    t = [r["time_s"] for r in rows]
+    for key in rows[0]:
+        if key.startswith("exited_") and key != "exited_inlet":
+            axes[1].plot(t, [r[key] for r in rows], label=key[7:])
+    axes[1].plot(t, [r["present"] for r in rows], "k--", label="in the fracture")
+    axes[1].set_xlabel("time [s]")
+    axes[1].set_ylabel("grains")
+    axes[1].legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def check_run_dir(run_dir, *, resume: bool, force: bool) -> None:
+    """Refuse to overwrite a run folder without ``force``, or to resume one without a checkpoint."""
+    run_dir = Path(run_dir)
+    if resume:
+        if not (run_dir / "checkpoint" / "state.json").exists():
+            raise FileNotFoundError(f"{run_dir / 'checkpoint'} holds no checkpoint to resume from")
+    elif run_dir.exists() and any(run_dir.iterdir()) and not force:
+        raise FileExistsError(f"run folder {run_dir} exists and is not empty: use --force to overwrite it or "
+                              "--resume to continue it")
+
+
+def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, force: bool = False,
+        duration: float | None = None, progress: bool = True) -> dict:
+    """Run a config into ``run_dir``; returns the final metrics."""
+    run_dir = Path(run_dir)
+    ck = run_dir / "checkpoint"
+    check_run_dir(run_dir, resume=resume, force=force)
+    if not resume and run_dir.exists() and any(run_dir.iterdir()):
+        shutil.rmtree(run_dir)
+    (run_dir / "snapshots").mkdir(parents=True, exist_ok=True)
+    ck.mkdir(exist_ok=True)
+    if cfg.source is not None and not resume:
+        shutil.copyfile(cfg.source, run_dir / "config.toml")
+    sim = build_simulation(cfg, geo)
+    end = cfg.run.duration if duration is None else float(duration)
+    rows: list = []
+    rows_every, snap_every, ck_every = (Every(cfg.outputs.timeseries), Every(cfg.outputs.snapshots),
+                                        Every(cfg.outputs.checkpoints))
+    if resume:
+        sim.load_checkpoint(ck, cfg.particles.material, mesh=sim.domain.walls)
+        meta = json.loads((ck / "run.json").read_text())
+        rows = meta["rows"]
+        for trig, key in ((rows_every, "rows"), (snap_every, "snap"), (ck_every, "ck")):
+            trig.next_time = meta["next"][key]
+    n_steps = int(round(end / sim.dt))
+    t_wall0, t_sim0 = time.perf_counter(), sim.time
+    step = int(round(sim.time / sim.dt))
+    while step < n_steps:
+        sim.step()
+        step += 1
+        t = sim.time
+        if rows_every.due(t):
+            rows.append(sim.row())
+        if snap_every.due(t):
+            tag = f"{step:08d}"
+            write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
+            sim.fluid.write_vtu(run_dir / "snapshots" / f"fluid_{tag}.vtu")
+        if ck_every.due(t):
+            sim.save_checkpoint(ck)
+            meta = {"rows": rows, "next": {"rows": rows_every.next_time, "snap": snap_every.next_time,
+                                           "ck": ck_every.next_time}, "step": step}
+            write_atomic(ck / "run.json", lambda s: s.write(json.dumps(meta).encode()))
+            if rows:
+                _write_csv(run_dir / "timeseries.csv", rows)
+        if progress and step % 50 == 0:
+            _progress(sim, end, t_wall0, t_sim0)
+    if progress:
+        _progress(sim, end, t_wall0, t_sim0)
+        sys.stderr.write("\n")
+    if not rows or rows[-1]["time_s"] != sim.time:
+        rows.append(sim.row())
+    _write_csv(run_dir / "timeseries.csv", rows)
+    metrics = _metrics(sim, cfg)
+    metrics["dt_dem_s"] = sim.dem.dt
+    metrics["rayleigh_time_s"] = rayleigh_time(min(cfg.diameters) / 2, cfg.particles.material)
+    write_atomic(run_dir / "metrics.json", lambda s: s.write((json.dumps(metrics, indent=2) + "\n").encode()))
+    _plot(sim, cfg, run_dir / "bed_profiles.png", rows)
+    return metrics

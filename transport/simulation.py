@@ -1,0 +1,299 @@
+"""A coupled run: proppant injected into a fracture, carried by the gap-averaged flow, settling on the walls.
+
+The step order, once (STYLE.md principle 6)::
+
+    Simulation.step():                        (one fluid step = n_sub DEM steps)
+        grains -> cells (nearest mid-surface cell, distance from the mid-surface)
+        void fraction per cell          -> fluid
+        fluid velocity at each grain (parabolic profile across the local aperture)
+        drag (Di Felice) + buoyancy     -> DEM external forces (held over the sub-steps)
+        minus drag, summed per cell     -> fluid momentum source
+        fluid.step(n_sub dt)
+        dem.run(n_sub)
+        grains beyond an outlet          -> removed, counted per outlet
+        injector: clean volume pumped    -> new grains placed in the inlet slab
+
+Outputs are data, not scattered ``if``s: :class:`Every` triggers decide when
+a time-series row, a snapshot and a checkpoint are due.
+
+The fluid model here is the gap-averaged one (:mod:`transport.gap`); its ``p``
+carries no hydrostatic head, so buoyancy ``-rho_f V g`` is applied explicitly
+and only once (model B: the pressure-gradient force is not added).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from .dem import DEM, TriangleWalls
+from .dem.insertion import FaceInserter
+from .gap.flow import GapFlow
+from .injection import Injector
+from .io.atomic import write_atomic
+from .metrics import FractureLayout
+
+__all__ = ["Every", "Domain", "Simulation", "di_felice_drag"]
+
+
+def di_felice_drag(d, alpha, u_rel, rho_f, mu_f):
+    """Drag on spheres in a suspension (Di Felice 1994), (n, 3) [N].
+
+    ``F = 1/2 rho_f C_D (pi d²/4) alpha² |u_r| u_r alpha^(-chi)``,
+    ``C_D = (0.63 + 4.8 / sqrt(Re))²``, ``Re = alpha rho_f |u_r| d / mu_f``,
+    ``chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)² / 2)``; ``u_r = u_f - u_p``.
+    At ``alpha = 1``, ``Re -> 0``: ``F -> 3 pi mu d u_r (0.63² Re/4.8² ... )``: the Dallavalle form,
+    ~ 1.2 x Stokes at Re = 0.1.
+    """
+    d = np.asarray(d, float)
+    speed = np.linalg.norm(u_rel, axis=1)
+    re = np.maximum(alpha * rho_f * speed * d / mu_f, 1e-12)
+    cd = (0.63 + 4.8 / np.sqrt(re)) ** 2
+    chi = 3.7 - 0.65 * np.exp(-((1.5 - np.log10(re)) ** 2) / 2)
+    coef = 0.5 * rho_f * cd * np.pi * d**2 / 4 * alpha**2 * speed * alpha ** (-chi)
+    return coef[:, None] * u_rel
+
+
+@dataclass
+class Every:
+    """A trigger: due at ``0, interval, 2 interval, ...`` of simulated time (``interval`` [s], > 0)."""
+
+    interval: float
+    next_time: float = 0.0
+
+    def due(self, t: float) -> bool:
+        if t + 1e-12 >= self.next_time:
+            self.next_time = (math.floor((t + 1e-12) / self.interval) + 1) * self.interval
+            return True
+        return False
+
+
+@dataclass(frozen=True)
+class Domain:
+    """What a run needs of the geometry, as plain arrays (built at the CLI edge from roughfrac).
+
+    walls : TriangleWalls, the fracture walls (inlet and outlets open)
+    layout : FractureLayout, the segments (for outlets and metrics)
+    inlet : FaceInserter, the slab behind the inlet face where grains enter
+    """
+
+    walls: TriangleWalls
+    layout: FractureLayout
+    inlet: FaceInserter
+
+    def outlet_of(self, position) -> np.ndarray:
+        """For each grain: -1 inside, else the index into ``outlets`` of the end it left through."""
+        lay = self.layout
+        p = np.asarray(position, float)
+        out = np.full(len(p), -1, np.int64)
+        out[p[:, 0] < 0] = 0  # back out of the inlet
+        main_end = p[:, 0] > lay.main_length
+        if lay.branch_length > 0:
+            a = np.deg2rad(lay.angle_deg)
+            rel = p[:, :2] - np.array([lay.position * lay.main_length, 0.0])
+            s = rel @ np.array([np.cos(a), np.sin(a)])
+            t = rel @ np.array([-np.sin(a), np.cos(a)])
+            wing = lay.segment_length("branch_1")
+            in_branch = np.abs(t) < lay.branch_aperture
+            out[in_branch & (s > wing)] = 2
+            if lay.layout == "x":
+                out[in_branch & (s < -wing)] = 3
+            main_end &= ~in_branch
+        out[main_end] = 1
+        return out
+
+    @property
+    def outlets(self) -> tuple:
+        names = ["inlet", "outlet_main"]
+        if self.layout.branch_length > 0:
+            names.append("outlet_branch_1")
+            if self.layout.layout == "x":
+                names.append("outlet_branch_2")
+        return tuple(names)
+
+
+class Simulation:
+    """Grains in the gap-averaged flow of a fracture (see the module docstring for the step).
+
+    Parameters
+    ----------
+    dem : DEM (may start with one parked grain; see ``transport.cli``)
+    fluid : GapFlow
+    domain : Domain
+    injector : Injector
+    clean_rate : float [m³/s], clean fluid pumped
+    rho_f, mu_f : fluid density [kg/m³] and viscosity [Pa s]
+    n_sub : int, DEM steps per fluid step
+    rng : numpy Generator (placement of new grains)
+    min_void_fraction : float, floor of the cell void fraction passed to the fluid (a bed's ~0.4)
+    """
+
+    def __init__(self, dem: DEM, fluid: GapFlow, domain: Domain, injector: Injector, *, clean_rate: float,
+                 rho_f: float, mu_f: float, n_sub: int, rng: np.random.Generator, min_void_fraction: float = 0.35,
+                 inlet_speed: float = 0.0):
+        if int(n_sub) != n_sub or n_sub < 1:
+            raise ValueError(f"n_sub = {n_sub!r} must be an integer >= 1")
+        self.dem, self.fluid, self.domain, self.injector = dem, fluid, domain, injector
+        self.clean_rate, self.rho_f, self.mu_f, self.n_sub = float(clean_rate), float(rho_f), float(mu_f), int(n_sub)
+        self.rng = rng
+        self.min_void_fraction = float(min_void_fraction)
+        self.inlet_speed = float(inlet_speed)
+        self.pending = {"diameter": np.zeros(0), "shape": np.zeros(0, np.int64)}
+        m = fluid.mesh
+        self._tree = cKDTree(m.centre)
+        self._cell_volume = m.area * m.aperture
+        self.time = 0.0
+        self.exited = {name: 0 for name in domain.outlets}
+
+    @property
+    def dt(self) -> float:
+        """The fluid step [s] (``n_sub`` DEM steps)."""
+        return self.n_sub * self.dem.dt
+
+    # --------------------------------------------------------------- coupling
+
+    def _locate(self, pos):
+        _, cell = self._tree.query(pos)
+        m = self.fluid.mesh
+        y_hat = np.einsum("ij,ij->i", pos - m.centre[cell], m.normal[cell]) - m.mid_offset[cell]
+        return cell.astype(np.int64), y_hat
+
+    def couple(self) -> None:
+        """Exchange: void fraction and momentum source to the fluid, drag and buoyancy to the grains."""
+        d = self.dem
+        g = d.grains()
+        n = len(g["mass"])
+        k = self.fluid.mesh.n_cells
+        if n == 0:
+            self.fluid.set_void_fraction(np.ones(k))
+            self.fluid.set_particle_force(np.zeros((k, 3)))
+            return
+        cell, y_hat = self._locate(g["position"])
+        vol = 4.0 / 3.0 * np.pi * g["radius"] ** 3
+        solid = np.bincount(cell, weights=vol, minlength=k)
+        alpha = np.clip(1.0 - solid / self._cell_volume, self.min_void_fraction, 1.0)
+        self.fluid.set_void_fraction(alpha)
+        u_f = self.fluid.velocity_at(cell, y_hat)
+        drag = di_felice_drag(2 * g["radius"], alpha[cell], u_f - g["velocity"], self.rho_f, self.mu_f)
+        force = drag - (self.rho_f * vol)[:, None] * d.gravity[None, :]  # + buoyancy (model B)
+        reaction = np.stack([np.bincount(cell, weights=-drag[:, c], minlength=k) for c in range(3)], axis=1)
+        self.fluid.set_particle_force(reaction)
+        free = d.body < 0
+        d.fext[:] = 0.0
+        d.fext[free] = force[:int(free.sum())]
+        if len(d.bmass):
+            d.bfext[:, :3] = force[int(free.sum()):]
+
+    # ------------------------------------------------------------------ step
+
+    def _remove_exited(self) -> None:
+        d = self.dem
+        g = d.grains()
+        where = self.domain.outlet_of(g["position"])
+        if not np.any(where >= 0):
+            return
+        nf = int(np.sum(d.body < 0))
+        for k, name in enumerate(self.domain.outlets):
+            sel = where == k
+            if not sel.any():
+                continue
+            spheres = np.zeros(d.n, bool)
+            rows = np.nonzero(d.body < 0)[0]
+            spheres[rows[sel[:nf]]] = True
+            removed = d.remove(spheres, sel[nf:] if len(d.bmass) else None, name=name)
+            self.exited[name] += removed
+            g = d.grains()
+            where = self.domain.outlet_of(g["position"])
+            nf = int(np.sum(d.body < 0))
+
+    def _inject(self, dt: float) -> None:
+        ins = self.injector.insert(self.clean_rate, dt, rng=self.rng)
+        diam = np.concatenate([self.pending["diameter"], ins.diameter])
+        shape = np.concatenate([self.pending["shape"], ins.shape])
+        if diam.size == 0:
+            return
+        if np.any(shape != 0) and np.any(np.asarray(ins.shape_names)[shape] != "S3"):
+            raise NotImplementedError("shaped grains (S1, S2) in a coupled run are not wired yet: use shapes = "
+                                      "['S3']")
+        placed = self.domain.inlet.place(diam / 2, self.dem.pos, self.dem.radius, rng=self.rng)
+        k = placed.index.size
+        if k:
+            v = np.tile(self.inlet_speed * self.domain.inlet.normal, (k, 1))
+            self.dem.insert_spheres(placed.position, v, np.zeros((k, 3)), diam[:k] / 2)
+        self.pending = {"diameter": diam[k:], "shape": shape[k:]}
+
+    def step(self) -> None:
+        """One fluid step and its DEM sub-steps (see the module docstring)."""
+        self.couple()
+        self.fluid.step(self.dt)
+        self.dem.run(self.n_sub)
+        self.time += self.dt
+        self._remove_exited()
+        self._inject(self.dt)
+
+    # --------------------------------------------------------------- outputs
+
+    def row(self) -> dict:
+        """One time-series row: time [s], grains injected / present / exited per outlet, flow split [m³/s]."""
+        d = self.dem
+        out = {"time_s": self.time, "injected": int(d.ledger.inserted), "present": int(d.n_grains),
+               "pending": int(self.pending["diameter"].size)}
+        for name in self.domain.outlets:
+            out[f"exited_{name}"] = int(self.exited[name])
+        for name, q in self.fluid.flow_rates().items():
+            out[f"flow_{name}_m3s"] = q
+        return out
+
+    def save_checkpoint(self, folder) -> None:
+        """DEM, fluid, injector and rng state, and the counters, into ``folder`` (atomically, file by file)."""
+        from pathlib import Path
+
+        folder = Path(folder)
+        self.dem.save_checkpoint(folder / "dem.npz")
+        state = {k: v for k, v in vars(self.fluid).items()
+                 if isinstance(v, np.ndarray) and not k.startswith(("_matrix", "_factor"))}
+        state["pending_diameter"] = self.pending["diameter"]
+        state["pending_shape"] = self.pending["shape"]
+
+        def write(stream):
+            import io
+
+            buf = io.BytesIO()
+            np.savez(buf, **state)
+            stream.write(buf.getvalue())
+
+        write_atomic(folder / "fluid.npz", write)
+        meta = {"time": self.time, "fluid_time": self.fluid.time, "exited": self.exited,
+                "injector": self.injector.state(), "rng": self.rng.bit_generator.state,
+                "direct_residual": self.fluid._direct_residual, "has_force": self.fluid._has_force}
+        write_atomic(folder / "state.json", lambda s: s.write(json.dumps(meta).encode()))
+        # both the uninterrupted and a resumed run refactorise the fluid matrix after a checkpoint
+        self.fluid._factor_key = None
+        self.fluid._factor = None
+
+    def load_checkpoint(self, folder, material, **dem_kw) -> None:
+        from pathlib import Path
+
+        folder = Path(folder)
+        self.dem = DEM.load_checkpoint(folder / "dem.npz", material, **dem_kw)
+        with np.load(folder / "fluid.npz") as data:
+            for k in data.files:
+                if k.startswith("pending_"):
+                    continue
+                setattr(self.fluid, k, data[k].copy())
+            self.pending = {"diameter": data["pending_diameter"].copy(), "shape": data["pending_shape"].copy()}
+        meta = json.loads((folder / "state.json").read_text())
+        self.time = float(meta["time"])
+        self.fluid.time = float(meta["fluid_time"])
+        self.fluid._direct_residual = float(meta["direct_residual"])
+        self.fluid._has_force = bool(meta["has_force"])
+        self.fluid._factor_key = None
+        self.fluid._factor = None
+        self.fluid._matrix_key = None
+        self.exited = {k: int(v) for k, v in meta["exited"].items()}
+        self.injector.restore(meta["injector"])
+        self.rng.bit_generator.state = meta["rng"]
