@@ -1,10 +1,8 @@
 """``transport run`` end to end on a tiny fracture: ledger, determinism, resume, CLI errors."""
 
 import csv
-import json
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from transport.cli import _geometry, main

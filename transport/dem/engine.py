@@ -24,9 +24,11 @@ from __future__ import annotations
 
 import io
 import time
+from contextlib import contextmanager
 import warnings
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from ..config import Material, rayleigh_time, stability_limit
@@ -44,6 +46,12 @@ MAX_OVERLAP_FRACTION = 0.05
 """A pair or wall overlap above this fraction of a diameter stops the run (contacts too soft or dt too large)."""
 
 CHECKPOINT_VERSION = 1
+
+SERIAL_BELOW = 500
+"""Systems of fewer spheres run their kernels on one thread: a parallel region costs a few
+microseconds on an idle machine (more than the work of a few hundred grains) and a scheduler
+time slice (milliseconds) on a loaded one. Results do not depend on the number of threads
+(one writer per slot)."""
 
 
 class BlowUpError(FloatingPointError):
@@ -510,6 +518,21 @@ class DEM:
         """Advance ``n_steps`` steps; velocities are whole-step values on return."""
         if int(n_steps) != n_steps or n_steps < 0:
             raise ValueError(f"n_steps = {n_steps!r} must be an integer >= 0")
+        with self._threads():
+            return self._run(int(n_steps), progress, check_every)
+
+    @contextmanager
+    def _threads(self):
+        """One thread for small systems (see ``SERIAL_BELOW``), all of them otherwise."""
+        threads = numba.get_num_threads()
+        if self.n < SERIAL_BELOW:
+            numba.set_num_threads(1)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(threads)
+
+    def _run(self, n_steps: int, progress, check_every: int) -> RunStats:
         stats = RunStats(n=self.n)
         if n_steps == 0:
             return stats
@@ -581,8 +604,9 @@ class DEM:
                 self._bin_mesh()
         old = (self.pid, self.start, self.nbr, self.hist)
         self._append(spheres, bodies)
-        self._rebuild(old)
-        self._forces()
+        with self._threads():
+            self._rebuild(old)
+            self._forces()
 
     def remove_in_box(self, lo, hi, name: str = "outlet") -> int:
         """Remove the grains whose centre (a clump's centre of mass) lies in the box ``[lo, hi]``;
@@ -622,8 +646,9 @@ class DEM:
                     setattr(self, name_, np.ascontiguousarray(getattr(self, name_)[kb]))
             self.body = np.where(self.body >= 0, body_new[np.maximum(self.body, 0)], -1).astype(np.int64)
         self.ledger.removed[name] = self.ledger.removed.get(name, 0) + count
-        self._rebuild(old)
-        self._forces()
+        with self._threads():
+            self._rebuild(old)
+            self._forces()
         return count
 
     # -------------------------------------------------------- checkpoints
