@@ -112,6 +112,9 @@ def _geometry(cfg):
     mesh = fracture.mesh
     wall_ids = [mesh.patch_names.index(p) for p in ("wall_main", "wall_branch") if p in mesh.patch_names]
     faces = mesh.faces[np.isin(mesh.patch, wall_ids)]
+    v = mesh.vertices
+    area2 = np.linalg.norm(np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]]), axis=1)
+    faces = faces[area2 > 1e-12 * float(np.ptp(v, axis=0).max()) ** 2]  # slivers of the boolean: no contact area
     mid = build_midsurface(fracture, cell_size=g.cell_size or max(g.spacing, 2e-3))
     groups = {name: mid.lines[mid.line_group == k] for k, name in enumerate(mid.group_names)}
     return GeometryArrays(mesh.vertices, faces, mid.points, mid.quads, mid.aperture, mid.mid_offset, groups)
