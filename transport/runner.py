@@ -110,12 +110,25 @@ def _write_csv(path: Path, rows: list) -> None:
     write_atomic(path, write)
 
 
-def _metrics(sim: Simulation, cfg: RunConfig) -> dict:
+def _deposition(sim: Simulation, cfg: RunConfig):
     g = sim.dem.grains()
-    dep = deposition(g["position"], g["velocity"], g["radius"], g["mass"], cfg.layout(),
-                     bin_width=cfg.metrics.bin_width, criteria=cfg.metrics.criteria,
-                     front_min_count=cfg.metrics.front_min_count, dune_window=cfg.metrics.dune_window)
-    out = dep.to_dict()
+    return deposition(g["position"], g["velocity"], g["radius"], g["mass"], cfg.layout(),
+                      bin_width=cfg.metrics.bin_width, criteria=cfg.metrics.criteria,
+                      front_min_count=cfg.metrics.front_min_count, dune_window=cfg.metrics.dune_window)
+
+
+def _deposition_row(sim: Simulation, cfg: RunConfig) -> dict:
+    """Per segment: deposited count and mass, the bed's highest point, covered fraction, front."""
+    row = {"time_s": sim.time}
+    for seg in _deposition(sim, cfg).segments:
+        d = seg.to_dict()
+        for key in ("n_deposited", "mass_deposited_kg", "max_height_m", "covered_fraction", "front_position_m"):
+            row[f"{seg.segment}_{key}"] = d[key]
+    return row
+
+
+def _metrics(sim: Simulation, cfg: RunConfig) -> dict:
+    out = _deposition(sim, cfg).to_dict()
     out["time_s"] = sim.time
     out["ledger"] = {"inserted": int(sim.dem.ledger.inserted), "present": int(sim.dem.n_grains),
                      "exited": dict(sim.exited)}
@@ -130,9 +143,7 @@ def _plot(sim: Simulation, cfg: RunConfig, path: Path, rows: list) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    g = sim.dem.grains()
-    dep = deposition(g["position"], g["velocity"], g["radius"], g["mass"], cfg.layout(),
-                     bin_width=cfg.metrics.bin_width, criteria=cfg.metrics.criteria)
+    dep = _deposition(sim, cfg)
     fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
     for s in dep.segments:
         prof = s.profile
@@ -179,12 +190,14 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
     sim = build_simulation(cfg, geo)
     end = cfg.run.duration if duration is None else float(duration)
     rows: list = []
+    dep_rows: list = []
     rows_every, snap_every, ck_every = (Every(cfg.outputs.timeseries), Every(cfg.outputs.snapshots),
                                         Every(cfg.outputs.checkpoints))
     if resume:
         sim.load_checkpoint(ck, cfg.particles.material, mesh=sim.domain.walls)
         meta = json.loads((ck / "run.json").read_text())
         rows = meta["rows"]
+        dep_rows = meta["deposition_rows"]
         for trig, key in ((rows_every, "rows"), (snap_every, "snap"), (ck_every, "ck")):
             trig.next_time = meta["next"][key]
     n_steps = int(round(end / sim.dt))
@@ -200,9 +213,11 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             tag = f"{step:08d}"
             write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
             sim.fluid.write_vtu(run_dir / "snapshots" / f"fluid_{tag}.vtu")
+            dep_rows.append(_deposition_row(sim, cfg))
+            _write_csv(run_dir / "deposition.csv", dep_rows)
         if ck_every.due(t):
             sim.save_checkpoint(ck)
-            meta = {"rows": rows, "next": {"rows": rows_every.next_time, "snap": snap_every.next_time,
+            meta = {"rows": rows, "deposition_rows": dep_rows, "next": {"rows": rows_every.next_time, "snap": snap_every.next_time,
                                            "ck": ck_every.next_time}, "step": step}
             write_atomic(ck / "run.json", lambda s: s.write(json.dumps(meta).encode()))
             if rows:
@@ -215,6 +230,9 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
     if not rows or rows[-1]["time_s"] != sim.time:
         rows.append(sim.row())
     _write_csv(run_dir / "timeseries.csv", rows)
+    if not dep_rows or dep_rows[-1]["time_s"] != sim.time:
+        dep_rows.append(_deposition_row(sim, cfg))
+    _write_csv(run_dir / "deposition.csv", dep_rows)
     metrics = _metrics(sim, cfg)
     metrics["dt_dem_s"] = sim.dem.dt
     metrics["rayleigh_time_s"] = rayleigh_time(min(cfg.diameters) / 2, cfg.particles.material)

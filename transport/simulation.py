@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .dem import DEM, TriangleWalls
+from .dem import DEM, Clumps, TriangleWalls, builtin_template
 from .dem.insertion import FaceInserter
 from .gap.flow import GapFlow
 from .injection import Injector
@@ -148,6 +148,7 @@ class Simulation:
         self._cell_volume = m.area * m.aperture
         self.time = 0.0
         self.exited = {name: 0 for name in domain.outlets}
+        self._templates = {}
 
     @property
     def dt(self) -> float:
@@ -216,15 +217,31 @@ class Simulation:
         shape = np.concatenate([self.pending["shape"], ins.shape])
         if diam.size == 0:
             return
-        if np.any(shape != 0) and np.any(np.asarray(ins.shape_names)[shape] != "S3"):
-            raise NotImplementedError("shaped grains (S1, S2) in a coupled run are not wired yet: use shapes = "
-                                      "['S3']")
-        placed = self.domain.inlet.place(diam / 2, self.dem.pos, self.dem.radius, rng=self.rng)
+        names = np.asarray(ins.shape_names)[shape]
+        bound = np.array([d / 2 if n == "S3" else self._template(n, d).d_c / 2 for n, d in zip(names, diam)])
+        placed = self.domain.inlet.place(bound, self.dem.pos, self.dem.radius, rng=self.rng)
         k = placed.index.size
         if k:
-            v = np.tile(self.inlet_speed * self.domain.inlet.normal, (k, 1))
-            self.dem.insert_spheres(placed.position, v, np.zeros((k, 3)), diam[:k] / 2)
+            v = self.inlet_speed * self.domain.inlet.normal
+            sphere = names[:k] == "S3"
+            ks = int(sphere.sum())
+            if ks:
+                self.dem.insert_spheres(placed.position[sphere], np.tile(v, (ks, 1)), np.zeros((ks, 3)),
+                                        diam[:k][sphere] / 2)
+            if ks < k:
+                keys = [(n, d) for n, d in zip(names[:k][~sphere], diam[:k][~sphere])]
+                uniq = list(dict.fromkeys(keys))
+                q = self.rng.normal(size=(k - ks, 4))  # uniform random orientations
+                self.dem.insert_clumps(Clumps([self._template(*u) for u in uniq], [uniq.index(t) for t in keys],
+                                              placed.position[~sphere], orientation=q,
+                                              velocity=np.tile(v, (k - ks, 1))))
         self.pending = {"diameter": diam[k:], "shape": shape[k:]}
+
+    def _template(self, name: str, diameter: float):
+        key = (str(name), float(diameter))
+        if key not in self._templates:
+            self._templates[key] = builtin_template(key[0], key[1], resolution=80)
+        return self._templates[key]
 
     def step(self) -> None:
         """One fluid step and its DEM sub-steps (see the module docstring)."""
@@ -246,6 +263,8 @@ class Simulation:
             out[f"exited_{name}"] = int(self.exited[name])
         for name, q in self.fluid.flow_rates().items():
             out[f"flow_{name}_m3s"] = q
+        # outlets are at p = 0, and p carries no hydrostatic head: the inlet's mean is the pressure drop
+        out["pressure_drop_Pa"] = float(np.mean(self.fluid.boundary_pressure("inlet")))
         return out
 
     def save_checkpoint(self, folder) -> None:

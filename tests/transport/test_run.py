@@ -3,6 +3,7 @@
 import csv
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from transport.cli import _geometry, main
@@ -33,6 +34,7 @@ def test_run_keeps_the_ledger_and_is_deterministic(setup, tmp_path):
         exited = sum(int(v) for k, v in r.items() if k.startswith("exited_"))
         assert int(r["injected"]) == int(r["present"]) + exited
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bed_profiles.png", "checkpoint", "config.toml",
+                                                                  "deposition.csv",
                                                                   "metrics.json", "snapshots", "timeseries.csv"]
     # the clean-fluid inflow is the configured rate (inlet velocity x inlet area) before grains arrive
     q_in = -float(rows(tmp_path / "a")[0]["flow_inlet_m3s"])
@@ -57,3 +59,19 @@ def test_existing_run_folder_is_not_overwritten(setup, tmp_path, capsys):
     assert "exists and is not empty" in err and err.count("\n") == 1
     assert (out / "keep.txt").exists()
     assert main(["run", str(CONFIG), "-o", str(tmp_path / "none"), "--resume"]) == 2
+
+
+def test_shaped_grains_enter_as_clumps(tmp_path):
+    text = CONFIG.read_text().replace('shapes = ["S3"]', 'shapes = ["S1", "S2", "S3"]\nshape_fractions = [0.4, 0.3, 0.3]')
+    path = tmp_path / "shaped.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    from transport.runner import build_simulation
+
+    sim = build_simulation(cfg, _geometry(cfg))
+    for _ in range(150):
+        sim.step()
+    d = sim.dem
+    assert len(d.bmass) > 0 and np.sum(d.body < 0) > 0  # both clumps and spheres went in
+    assert d.ledger.inserted == d.n_grains + d.ledger.n_removed
+    assert np.all(d.bvel[:, 0] > 0.1)  # carried by the flow (0.3 m/s mean inlet speed)
