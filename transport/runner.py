@@ -168,7 +168,7 @@ def check_run_dir(run_dir, *, resume: bool, force: bool) -> None:
     """Refuse to overwrite a run folder without ``force``, or to resume one without a checkpoint."""
     run_dir = Path(run_dir)
     if resume:
-        if not (run_dir / "checkpoint" / "state.json").exists():
+        if not (run_dir / "checkpoint" / "latest.json").exists():
             raise FileNotFoundError(f"{run_dir / 'checkpoint'} holds no checkpoint to resume from")
     elif run_dir.exists() and any(run_dir.iterdir()) and not force:
         raise FileExistsError(f"run folder {run_dir} exists and is not empty: use --force to overwrite it or "
@@ -194,8 +194,8 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
     rows_every, snap_every, ck_every = (Every(cfg.outputs.timeseries), Every(cfg.outputs.snapshots),
                                         Every(cfg.outputs.checkpoints))
     if resume:
-        sim.load_checkpoint(ck, cfg.particles.material, mesh=sim.domain.walls)
-        meta = json.loads((ck / "run.json").read_text())
+        meta = json.loads((ck / "latest.json").read_text())
+        sim.load_checkpoint(ck / meta["folder"], cfg.particles.material, mesh=sim.domain.walls)
         rows = meta["rows"]
         dep_rows = meta["deposition_rows"]
         for trig, key in ((rows_every, "rows"), (snap_every, "snap"), (ck_every, "ck")):
@@ -216,10 +216,17 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             dep_rows.append(_deposition_row(sim, cfg))
             _write_csv(run_dir / "deposition.csv", dep_rows)
         if ck_every.due(t):
-            sim.save_checkpoint(ck)
-            meta = {"rows": rows, "deposition_rows": dep_rows, "next": {"rows": rows_every.next_time, "snap": snap_every.next_time,
-                                           "ck": ck_every.next_time}, "step": step}
-            write_atomic(ck / "run.json", lambda s: s.write(json.dumps(meta).encode()))
+            # a complete new folder, then the pointer to it (atomic), then the old folders go: a run
+            # killed at any moment leaves a consistent checkpoint
+            folder = f"{step:010d}"
+            (ck / folder).mkdir(exist_ok=True)
+            sim.save_checkpoint(ck / folder)
+            meta = {"folder": folder, "rows": rows, "deposition_rows": dep_rows, "step": step,
+                    "next": {"rows": rows_every.next_time, "snap": snap_every.next_time, "ck": ck_every.next_time}}
+            write_atomic(ck / "latest.json", lambda s: s.write(json.dumps(meta).encode()))
+            for old in ck.iterdir():
+                if old.is_dir() and old.name != folder:
+                    shutil.rmtree(old)
             if rows:
                 _write_csv(run_dir / "timeseries.csv", rows)
         if progress and step % 50 == 0:
