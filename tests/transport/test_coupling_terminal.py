@@ -14,7 +14,8 @@ Drag update: between ``DEM.run(every)`` calls the drag is computed from the
 whole-step velocity and held fixed for ``every`` steps. The terminal state is a
 fixed point of that update (force balance at the current velocity), so the
 terminal velocity carries no update error; the transient lags by about
-``every * dt / 2``, and the update is stable only while ``every * dt < 2 tau``
+``(every + 1) dt / 2`` (see ``test_update_interval_limits_the_transient``), and the update
+is stable only while about ``every * dt < 2 tau``
 (``tau = m / K``, the particle's response time). ``test_update_interval_limits_the_transient``
 measures that lag against an ODE solution.
 
