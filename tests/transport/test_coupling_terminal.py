@@ -30,6 +30,7 @@ DEM's dt limit (contact stability), which must stay above the fluid response tim
 import functools
 import math
 
+import numba
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
@@ -41,6 +42,16 @@ from transport.dem import DEM, Clumps, builtin_template
 
 G = 9.81
 RHO_F, MU_F, RHO_P = 1000.0, 1e-3, 2650.0  # water, quartz sand
+
+
+@pytest.fixture(autouse=True)
+def one_numba_thread():
+    """One grain: threads only add wake-up cost, and on a loaded machine (more busy threads than cores) a parallel
+    region per step can take milliseconds; run these on one thread and restore the count after."""
+    n = numba.get_num_threads()
+    numba.set_num_threads(1)
+    yield
+    numba.set_num_threads(n)
 
 
 def material():
