@@ -81,6 +81,10 @@ def test_wen_yu_hand_number():
     # K = 0.5 * 1000 * 4.151066 * 7.853982e-7 * 1.189871 * 0.0111111 = 2.155147e-5 kg/s
     slip = 10 * MU / (0.9 * RHO * D)
     assert drag.k_wen_yu(D, 0.9, slip, RHO, MU) == pytest.approx(2.155147e-5, rel=HAND)
+    # per volume: beta = 3/4 C_D alpha (1 - alpha) rho |u| / d alpha^-2.65 (Gidaspow's form)
+    #   = 0.75 * 4.151066 * 0.9 * 0.1 * 1000 * 0.0111111 / 1e-3 * 0.9^-2.65 = 3113.300 * 1.322079 = 4116.027
+    beta = drag.exchange_coefficient(drag.k_wen_yu(D, 0.9, slip, RHO, MU), D, 0.9)
+    assert beta == pytest.approx(0.75 * 4.151066 * 0.9 * 0.1 * 1000 * slip / D * 0.9**-2.65, rel=HAND)
     # alpha = 1: Wen–Yu is Schiller–Naumann
     assert drag.k_wen_yu(D, 1.0, 0.05, RHO, MU) == pytest.approx(drag.k_schiller_naumann(D, 1.0, 0.05, RHO, MU),
                                                                  rel=1e-14)
@@ -151,6 +155,7 @@ def test_drag_force_wrapper_direction_and_laws():
     (dict(alpha=[0.0]), "alpha"),
     (dict(rho_f=-1.0), "rho_f"),
     (dict(mu_f=0.0), "mu_f"),
+    (dict(u_rel=[[0, 0]]), "u_rel"),
 ])
 def test_drag_wrapper_names_bad_argument(kwargs, word):
     args = dict(law="di_felice", d=[D], alpha=[0.5], u_rel=[[0, 0, 0.01]], rho_f=RHO, mu_f=MU)

@@ -221,7 +221,10 @@ def _check_inputs(d, alpha, u_rel, rho_f, mu_f):
     d = np.ascontiguousarray(d, dtype=np.float64).reshape(-1)
     n = d.shape[0]
     alpha = np.ascontiguousarray(np.broadcast_to(np.asarray(alpha, dtype=np.float64), (n,)))
-    u_rel = np.ascontiguousarray(u_rel, dtype=np.float64).reshape(n, 3)
+    u_rel = np.ascontiguousarray(u_rel, dtype=np.float64)
+    if u_rel.size != 3 * n:
+        raise ValueError(f"u_rel has shape {u_rel.shape}; expected ({n}, 3) for {n} diameters")
+    u_rel = u_rel.reshape(n, 3)
     if n and not np.all(d > 0):
         raise ValueError(f"d = {d[~(d > 0)][0]!r} must be > 0 [m]")
     if n and not np.all((alpha > 0) & (alpha <= 1)):

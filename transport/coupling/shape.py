@@ -108,7 +108,10 @@ def clump_drag_force(d_eq, alpha, u_rel, rho_f: float, mu_f: float, phi, phi_per
         if np.any(bad):
             raise ValueError(f"{name} = {a[bad][0]!r} must lie in (0, 1]")
         arrays[name] = a
-    u_rel = np.ascontiguousarray(u_rel, dtype=np.float64).reshape(n, 3)
+    u_rel = np.ascontiguousarray(u_rel, dtype=np.float64)
+    if u_rel.size != 3 * n:
+        raise ValueError(f"u_rel has shape {u_rel.shape}; expected ({n}, 3) for {n} clumps")
+    u_rel = u_rel.reshape(n, 3)
     if not np.all(np.isfinite(u_rel)):
         raise ValueError("u_rel contains NaN or infinite values")
     if not (np.isfinite(rho_f) and rho_f > 0):
