@@ -195,6 +195,12 @@ class DEM:
         self._append(spheres, bodies)
         self._rebuild(None)
         self._forces()
+        self._mark_external()
+
+    def _mark_external(self) -> None:
+        """Remember the external forces the stored ``force``/``torque`` hold (see :meth:`run`)."""
+        self._fext_in = self.fext.copy()
+        self._text_in = self.text.copy()
 
     # ------------------------------------------------------------ building
 
@@ -537,6 +543,9 @@ class DEM:
         if n_steps == 0:
             return stats
         t0 = time.perf_counter()
+        # external forces set since the last force pass act from this step's first half kick on
+        self.force += self.fext - self._fext_in
+        self.torque += self.text - self._text_in
         K.kick(self.vel, self.omega, self.force, self.torque, self.mass, self.inertia, self.body, self.dt, 0.5)
         far = K.drift(self.pos, self.vel, self.body, self.dt, self.ref, self.skin)
         if len(self.bmass):
@@ -556,6 +565,7 @@ class DEM:
                 problem = self.health()
                 if problem:
                     raise BlowUpError(f"step {step + 1} of {n_steps}: {problem}")
+        self._mark_external()
         self.time += n_steps * self.dt
         stats.steps = int(n_steps)
         stats.loop_seconds = time.perf_counter() - t0
@@ -607,6 +617,7 @@ class DEM:
         with self._threads():
             self._rebuild(old)
             self._forces()
+        self._mark_external()
 
     def remove_in_box(self, lo, hi, name: str = "outlet") -> int:
         """Remove the grains whose centre (a clump's centre of mass) lies in the box ``[lo, hi]``;
@@ -649,6 +660,7 @@ class DEM:
         with self._threads():
             self._rebuild(old)
             self._forces()
+        self._mark_external()
         return count
 
     # -------------------------------------------------------- checkpoints
@@ -657,7 +669,7 @@ class DEM:
         """Everything the next step reads, written atomically (``.npz``); :meth:`load_checkpoint` resumes
         bit-identically."""
         arrays = {name: getattr(self, name) for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS}
-        arrays.update(wall_p=self.wall_p, wall_n=self.wall_n, wall_v=self.wall_v, wall_ref=self.wall_ref,
+        arrays.update(fext_in=self._fext_in, text_in=self._text_in, wall_p=self.wall_p, wall_n=self.wall_n, wall_v=self.wall_v, wall_ref=self.wall_ref,
                       gravity=self.gravity, period=self.period,
                       scalars=np.array([self.time, self.dt, self.skin, self._r_max]),
                       counters=np.array([self.next_pid, self.next_bid, self.n, self.ledger.inserted,
@@ -691,6 +703,7 @@ class DEM:
             setattr(self, name, np.ascontiguousarray(d[name]))
         for name in ("wall_p", "wall_n", "wall_v", "wall_ref", "gravity", "period"):
             setattr(self, name, np.ascontiguousarray(d[name]))
+        self._fext_in, self._text_in = d["fext_in"].copy(), d["text_in"].copy()
         self.time, self.dt, self.skin, self._r_max = (float(x) for x in d["scalars"])
         self.next_pid, self.next_bid, self.n, inserted = (int(x) for x in d["counters"][:4])
         self.ledger = Ledger(inserted, dict(zip(d["removed_names"].tolist(), d["removed_counts"].tolist())))
