@@ -30,6 +30,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .coupling.drag import drag_force
+from .coupling.shape import clump_drag_force, clump_shape_factors
 from .dem import DEM, Clumps, TriangleWalls, builtin_template
 from .dem.insertion import FaceInserter
 from .gap.flow import GapFlow
@@ -37,25 +39,7 @@ from .injection import Injector
 from .io.atomic import write_atomic
 from .metrics import FractureLayout
 
-__all__ = ["Every", "Domain", "Simulation", "di_felice_drag"]
-
-
-def di_felice_drag(d, alpha, u_rel, rho_f, mu_f):
-    """Drag on spheres in a suspension (Di Felice 1994), (n, 3) [N].
-
-    ``F = 1/2 rho_f C_D (pi d²/4) alpha² |u_r| u_r alpha^(-chi)``,
-    ``C_D = (0.63 + 4.8 / sqrt(Re))²``, ``Re = alpha rho_f |u_r| d / mu_f``,
-    ``chi = 3.7 - 0.65 exp(-(1.5 - log10 Re)² / 2)``; ``u_r = u_f - u_p``.
-    At ``alpha = 1``, ``Re -> 0``: ``F -> 3 pi mu d u_r (0.63² Re/4.8² ... )``: the Dallavalle form,
-    ~ 1.2 x Stokes at Re = 0.1.
-    """
-    d = np.asarray(d, float)
-    speed = np.linalg.norm(u_rel, axis=1)
-    re = np.maximum(alpha * rho_f * speed * d / mu_f, 1e-12)
-    cd = (0.63 + 4.8 / np.sqrt(re)) ** 2
-    chi = 3.7 - 0.65 * np.exp(-((1.5 - np.log10(re)) ** 2) / 2)
-    coef = 0.5 * rho_f * cd * np.pi * d**2 / 4 * alpha**2 * speed * alpha ** (-chi)
-    return coef[:, None] * u_rel
+__all__ = ["Every", "Domain", "Simulation"]
 
 
 @dataclass
@@ -149,6 +133,7 @@ class Simulation:
         self.time = 0.0
         self.exited = {name: 0 for name in domain.outlets}
         self._templates = {}
+        self._phi = []
 
     @property
     def dt(self) -> float:
@@ -179,7 +164,16 @@ class Simulation:
         alpha = np.clip(1.0 - solid / self._cell_volume, self.min_void_fraction, 1.0)
         self.fluid.set_void_fraction(alpha)
         u_f = self.fluid.velocity_at(cell, y_hat)
-        drag = di_felice_drag(2 * g["radius"], alpha[cell], u_f - g["velocity"], self.rho_f, self.mu_f)
+        nf = int(np.sum(d.body < 0))
+        drag = np.empty((n, 3))
+        drag[:nf] = drag_force("di_felice", 2 * g["radius"][:nf], alpha[cell[:nf]], u_f[:nf] - g["velocity"][:nf],
+                               self.rho_f, self.mu_f)
+        if n > nf:  # clumps: Hölzer–Sommerfeld at the centre, the volume-equivalent sphere (not their spheres)
+            if np.any(d.btag < 0):
+                raise ValueError("a clump without a template tag: insert clumps through the Simulation")
+            phi = np.array([self._phi[t] for t in d.btag])
+            drag[nf:] = clump_drag_force(2 * g["radius"][nf:], alpha[cell[nf:]], u_f[nf:] - g["velocity"][nf:],
+                                         self.rho_f, self.mu_f, phi, phi, phi)
         force = drag - (self.rho_f * vol)[:, None] * d.gravity[None, :]  # + buoyancy (model B)
         reaction = np.stack([np.bincount(cell, weights=-drag[:, c], minlength=k) for c in range(3)], axis=1)
         self.fluid.set_particle_force(reaction)
@@ -234,13 +228,19 @@ class Simulation:
                 q = self.rng.normal(size=(k - ks, 4))  # uniform random orientations
                 self.dem.insert_clumps(Clumps([self._template(*u) for u in uniq], [uniq.index(t) for t in keys],
                                               placed.position[~sphere], orientation=q,
-                                              velocity=np.tile(v, (k - ks, 1))))
+                                              velocity=np.tile(v, (k - ks, 1))),
+                                       tag=[list(self._templates).index(t) for t in keys])
         self.pending = {"diameter": diam[k:], "shape": shape[k:]}
 
     def _template(self, name: str, diameter: float):
+        """The built-in clump of a shape and size, and (in ``_phi``, by the same index) its Wadell
+        sphericity; Hölzer–Sommerfeld's crosswise and lengthwise sphericities are taken equal to it
+        (the orientation-free choice, ``transport.coupling.shape``)."""
         key = (str(name), float(diameter))
         if key not in self._templates:
-            self._templates[key] = builtin_template(key[0], key[1], resolution=80)
+            t = builtin_template(key[0], key[1], resolution=80)
+            self._templates[key] = t
+            self._phi.append(clump_shape_factors(t.centres, t.radii, t.volume, [1.0, 0.0, 0.0]).phi)
         return self._templates[key]
 
     def step(self) -> None:
@@ -287,6 +287,7 @@ class Simulation:
 
         write_atomic(folder / "fluid.npz", write)
         meta = {"time": self.time, "fluid_time": self.fluid.time, "exited": self.exited,
+                "templates": [list(k) for k in self._templates],
                 "injector": self.injector.state(), "rng": self.rng.bit_generator.state,
                 "direct_residual": self.fluid._direct_residual, "has_force": self.fluid._has_force}
         write_atomic(folder / "state.json", lambda s: s.write(json.dumps(meta).encode()))
@@ -314,5 +315,8 @@ class Simulation:
         self.fluid._factor = None
         self.fluid._matrix_key = None
         self.exited = {k: int(v) for k, v in meta["exited"].items()}
+        self._templates, self._phi = {}, []
+        for name, diameter in meta["templates"]:
+            self._template(name, diameter)
         self.injector.restore(meta["injector"])
         self.rng.bit_generator.state = meta["rng"]

@@ -92,7 +92,7 @@ _SPHERE_ARRAYS = ("pos", "vel", "omega", "radius", "mass", "inertia", "pid", "bo
                   "wtouch", "fext", "text", "mkey", "mhist", "mnorm")
 # clump arrays (clump order, not permuted); bmember holds storage indices
 _BODY_ARRAYS = ("bpos", "bvel", "bq", "bL", "bmass", "bmoments", "bstart", "bmember", "boffset", "bid", "bfext",
-                "bvolume")
+                "bvolume", "btag")
 _LIST_ARRAYS = ("start", "nbr", "hist", "touch", "ref", "wnear", "tstart", "tlist")
 
 
@@ -225,6 +225,7 @@ class DEM:
         self.bmember = np.zeros(0, np.int64)
         self.boffset = z3.copy()
         self.bid = np.zeros(0, np.int64)
+        self.btag = np.zeros(0, np.int64)  # a label the caller may give each clump (-1: none)
         self.bfext = np.zeros((0, 6))
         self.n = 0
 
@@ -306,6 +307,7 @@ class DEM:
             self.bid = np.concatenate([self.bid, self.next_bid + np.arange(m)])
             self.next_bid += m
             self.bfext = np.concatenate([self.bfext, np.zeros((m, 6))])
+            self.btag = np.concatenate([self.btag, np.full(m, -1, np.int64)])
             self.ledger.inserted += m
         for r in rows:
             k = len(r["radius"])
@@ -593,12 +595,15 @@ class DEM:
         spheres = self._sphere_rows(position, velocity, omega, radius)
         self._grow(spheres, None)
 
-    def insert_clumps(self, clumps: Clumps) -> None:
-        """Add rigid clumps (between runs)."""
+    def insert_clumps(self, clumps: Clumps, *, tag=None) -> None:
+        """Add rigid clumps (between runs); ``tag`` (m,) int labels them in ``btag`` (kept through
+        removals and checkpoints; e.g. which template each came from)."""
         if not len(clumps):
             return
         bodies = self._clump_rows(clumps)
         self._grow(None, bodies)
+        if tag is not None:
+            self.btag[-len(clumps):] = np.asarray(tag, np.int64).reshape(len(clumps))
 
     def _grow(self, spheres, bodies) -> None:
         r = np.concatenate(([] if spheres is None else [spheres["radius"]])
