@@ -52,6 +52,12 @@ def _parser() -> argparse.ArgumentParser:
                          "tolerance and ok for each; exit 1 if any fails.")
     vd.add_argument("cases", nargs="*", help="case names (default: all)")
     vd.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
+    vc = vsub.add_parser("coupling", help="particle-fluid forces: one-way terminal velocities, spin-down",
+                         description="Run the coupling validation cases (all by default): a sphere or clump settling "
+                         "in quiescent fluid through the DEM against its drag law's terminal velocity, a spinning "
+                         "sphere's Stokes spin-down; exit 1 if any fails.")
+    vc.add_argument("cases", nargs="*", help="case names (default: all)")
+    vc.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
     r = sub.add_parser("run", help="run a config (TOML): inject, carry, deposit; writes a run folder",
                        description="Build the fracture of CONFIG.toml (with roughfrac), inject proppant into the "
                        "gap-averaged flow and run the coupled DEM; writes RUN_DIR/ (config copy, timeseries.csv, "
@@ -140,9 +146,12 @@ def _run(args) -> int:
 def _verify_dem(args) -> int:
     import json
 
-    from .verify import run_dem_cases
+    if args.what == "coupling":
+        from .coupling.verify import run_coupling_cases as run_cases
+    else:
+        from .verify import run_dem_cases as run_cases
 
-    checks = run_dem_cases(args.cases)
+    checks = run_cases(args.cases)
     if args.json:
         print(json.dumps([c.to_dict() for c in checks]))
     else:
@@ -218,7 +227,7 @@ def main(argv=None) -> int:
     try:
         if args.command == "bench" and args.bench == "slot-settle":
             return _bench_slot_settle(args)
-        if args.command == "verify" and args.what == "dem":
+        if args.command == "verify" and args.what in ("dem", "coupling"):
             return _verify_dem(args)
         if args.command == "dry-run":
             return _dry_run(args)

@@ -8,7 +8,7 @@ balance, or the analytic spin-down). Tolerances: 1 % (spheres, issue 5), 5 % (cl
 Derivations: docs/physics.md, "Particle–fluid forces"; tests/transport/test_coupling_terminal.py
 and test_coupling_oneway_lift.py hold the same cases with their arithmetic.
 
-Not wired into the CLI here: ``transport verify`` can list :data:`COUPLING_CASES` beside the DEM's.
+``transport verify coupling [CASE ...] [--json]`` runs them.
 """
 
 from __future__ import annotations
