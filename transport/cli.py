@@ -4,6 +4,7 @@
                                 [--rolling cdt|epsd2] [--dump FILE]
     transport dry-run CONFIG.toml [--cells N] [--json]
     transport run CONFIG.toml -o RUN_DIR [--resume] [--force] [--duration S]
+    transport study CONFIG.toml --sweep angle=30,45,60,90 [--seeds N] -o OUT [--workers N] [--scheduler ADDR]
 
 Errors end with exit code 2 and one line on stderr.
 """
@@ -68,6 +69,22 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--force", action="store_true", help="overwrite an existing run folder")
     r.add_argument("--duration", type=float, default=None, help="simulated time [s] (default: the config's)")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    st = sub.add_parser("study", help="a grid of runs (sweeps x seeds) and one table",
+                        description="Run CONFIG.toml over the grid of --sweep values (x --seeds roughness seeds), "
+                        "each run in its own folder under OUT, then write OUT/study.csv (inputs + metrics, one row "
+                        "per run), OUT/summary.csv (mean and std over seeds) and OUT/study.png. Short keys: "
+                        "angle, jrc, walls, aperture, rate (inlet velocity), loading, sequence, diameter, duration; "
+                        "or any dotted config path.")
+    st.add_argument("config", help="base run configuration, .toml")
+    st.add_argument("--sweep", action="append", default=[], metavar="KEY=V1,V2", help="a swept key (repeatable)")
+    st.add_argument("--seeds", type=int, default=1, help="roughness/injection seeds per grid point (default 1)")
+    st.add_argument("-o", "--out", required=True, help="study folder")
+    st.add_argument("--workers", type=int, default=1, help="local processes (default 1; each runs 1 numba thread "
+                    "when > 1)")
+    st.add_argument("--scheduler", default=None, help="a Dask scheduler address: run the grid on that cluster")
+    st.add_argument("--duration", type=float, default=None, help="simulated time of every run [s]")
+    st.add_argument("--dry-run", action="store_true", help="list the grid and each run's estimate; run nothing")
+    st.add_argument("--force", action="store_true", help="overwrite an existing study folder")
     dr = sub.add_parser("dry-run", help="validate a run config (TOML) and estimate its cost",
                         description="Read and validate CONFIG.toml (keys: docs/studies.md), then print the grains it "
                         "injects, the DEM step and where it comes from, the steps, the particle-steps (an upper bound: "
@@ -140,6 +157,76 @@ def _run(args) -> int:
     led = metrics["ledger"]
     print(f"{args.out}: t = {metrics['time_s']:.4g} s, inserted {led['inserted']}, in the fracture "
           f"{led['present']}, exited {led['exited']}")
+    return 0
+
+
+def _study_run(job) -> dict:
+    """One study run in its own process (module level: the pool pickles it by name)."""
+    cfg, folder, duration, threads = job
+    if threads:
+        import numba
+
+        numba.set_num_threads(threads)
+    from .runner import run
+
+    return run(cfg, _geometry(cfg), folder, force=True, duration=duration, progress=False)
+
+
+def _study(args) -> int:
+    import tomllib
+
+    from .estimate import dry_run
+    from .study import parse_sweep, plot_study, study_points, write_tables
+
+    path = Path(args.config)
+    if not path.is_file():
+        raise FileNotFoundError(f"config file {path} does not exist")
+    if args.workers < 1:
+        raise ValueError(f"--workers {args.workers} must be >= 1")
+    if args.duration is not None and not args.duration > 0:
+        raise ValueError(f"--duration {args.duration} must be > 0 [s]")
+    base = tomllib.loads(path.read_text(encoding="utf-8"))
+    sweeps = [parse_sweep(t) for t in args.sweep]
+    points = study_points(base, sweeps, seeds=args.seeds, base_dir=path.parent, source=path)
+    if args.dry_run:
+        for p in points:
+            est = dry_run(p.config)
+            print(f"{p.name}: {est.n_grains:.4g} grains, dt {est.dt:.3g} s, {est.particle_steps:.3g} particle-steps, "
+                  f"~{est.run_time / 60:.1f} min DEM")
+        print(f"{len(points)} runs")
+        return 0
+    out = Path(args.out)
+    if out.exists() and any(out.iterdir()) and not args.force:
+        raise FileExistsError(f"study folder {out} exists and is not empty: use --force to overwrite it")
+    out.mkdir(parents=True, exist_ok=True)
+    jobs = [(p.config, out / p.name, args.duration, 1 if args.workers > 1 else 0) for p in points]
+    sys.stderr.write(f"{len(jobs)} runs into {out}/\n")
+    if args.scheduler:
+        try:
+            from dask.distributed import Client
+        except ImportError:
+            raise ValueError("--scheduler needs dask: pip install 'dask[distributed]'") from None
+        client = Client(args.scheduler)
+        results = client.gather(client.map(_study_run, jobs))
+    elif args.workers > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+            results = []
+            for k, r in enumerate(pool.map(_study_run, jobs)):
+                results.append(r)
+                sys.stderr.write(f"\r{k + 1}/{len(jobs)} runs done")
+        sys.stderr.write("\n")
+    else:
+        results = []
+        for k, job in enumerate(jobs):
+            sys.stderr.write(f"run {k + 1}/{len(jobs)}: {points[k].name}\n")
+            results.append(_study_run(job))
+    rows, summary = write_tables(out, points, results)
+    if sweeps:
+        plot_study(out, summary, sweeps[0][0].split(".")[-1])
+    for r in rows:
+        print({k: r[k] for k in list(r)[:6]})
     return 0
 
 
@@ -233,6 +320,8 @@ def main(argv=None) -> int:
             return _dry_run(args)
         if args.command == "run":
             return _run(args)
+        if args.command == "study":
+            return _study(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
