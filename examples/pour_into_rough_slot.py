@@ -3,7 +3,7 @@
     python examples/pour_into_rough_slot.py                       # 5000 grains, pyramid walls
     python examples/pour_into_rough_slot.py --walls gaussian --n 2000 --steps 60000 -o pour_gauss
 
-The slot (20 mm long, 30 mm tall, 6 mm = 10 grain diameters wide) is closed:
+The slot (20 mm long, 40 mm tall, 6 mm = 10 grain diameters wide) is closed:
 its two rough walls, the two ends, floor and roof are one triangle mesh, which
 the DEM reads as plain arrays (transport never imports roughfrac). Grains of
 0.6 mm (2650 kg/m³, E = 1e7 Pa reduced from quartz's, e = 0.7, mu = 0.5, cdt
@@ -34,7 +34,7 @@ from transport.io.vtk import write_particles_vtu
 
 R = 3e-4
 APERTURE = 6e-3
-LENGTH, HEIGHT = 20e-3, 30e-3
+LENGTH, HEIGHT = 20e-3, 40e-3
 
 
 def build_slot(kind: str, seed: int):

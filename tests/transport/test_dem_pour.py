@@ -61,7 +61,7 @@ def test_pour_into_rough_slot_fast(kind):
 @pytest.mark.slow
 @pytest.mark.parametrize("kind", ["pyramid", "gaussian"])
 def test_pour_5000_grains_2e5_steps(kind):
-    length, height = 20e-3, 30e-3
+    length, height = 20e-3, 40e-3
     mesh, walls, (y0, y1) = container(kind, length, height)
     res = pour(mesh, [R + 1e-5, y0, 1.2e-3], [length - R - 1e-5, y1, height - 1e-3], 5000, R, material(),
                steps=200000, rng=np.random.default_rng(1))
