@@ -493,23 +493,19 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, gstart, slot_f
             ty += wty
             tz += wtz
         m = mass[i]
-        if body[i] >= 0:  # a clump's sphere: the clump integrator takes it from here
-            force[i, 0] = fx
-            force[i, 1] = fy
-            force[i, 2] = fz
-            torque[i, 0] = tx
-            torque[i, 1] = ty
-            torque[i, 2] = tz
-            continue
-        fx += m * gravity[0]
-        fy += m * gravity[1]
-        fz += m * gravity[2]
+        free = body[i] < 0  # a clump's sphere: no gravity, no kick (the clump integrator takes it)
+        if free:
+            fx += m * gravity[0]
+            fy += m * gravity[1]
+            fz += m * gravity[2]
         force[i, 0] = fx
         force[i, 1] = fy
         force[i, 2] = fz
         torque[i, 0] = tx
         torque[i, 1] = ty
         torque[i, 2] = tz
+        if not free:
+            continue
         a = half * dt / m
         b = half * dt / inertia[i]
         vel[i, 0] += a * fx
