@@ -27,7 +27,7 @@ def median_ms(fn, n):
 
 def main(path):
     d = slot_settle(path, steps=12000).dem
-    y, g, b, mu, mr, roll = d._law
+    y, g, b, mu, mr, roll, kc = d._law
     cell = 2.0 * float(d.radius.max()) + d.skin
     lo = d.pos.min(axis=0) - 1e-12
     dims = np.maximum(1, np.ceil((d.pos.max(axis=0) + 1e-12 - lo) / cell).astype(np.int64))
@@ -35,13 +35,15 @@ def main(path):
     rows = {
         "pair forces": (lambda: K.pair_forces(d.pos, d.vel, d.omega, d.radius, d.mass, d.start, d.nbr, d.hist, d.touch,
                                               d.gstart, d.jslot, d.slot_f, d.slot_t, d.slot_on, y, g, b, mu, mr, roll,
-                                              d.dt), 50),
+                                              kc, d.period, d.dt), 50),
         "gather + walls + kick (dt = 0: state unchanged)": (
-            lambda: K.gather_and_kick(d.pos, d.vel, d.omega, d.radius, d.mass, d.inertia, d.gstart, d.slot_f, d.slot_t,
-                                      d.slot_on, d.walls.points, d.walls.normals, d.wnear, d.whist, d.wtouch, d.force,
-                                      d.torque, d.gravity, y, g, b, mu, mr, roll, 0.0, 0.0, d.ref, d.skin), 50),
+            lambda: K.gather_and_kick(d.pos, d.vel, d.omega, d.radius, d.mass, d.inertia, d.body, d.gstart, d.slot_f,
+                                      d.slot_t, d.slot_on, d.wall_p, d.wall_n, d.wall_v, d.wnear, d.whist, d.wtouch,
+                                      d.fadd, d.tadd, d.force, d.torque, d.gravity, y, g, b, mu, mr, roll, kc, -1,
+                                      0.0, 0.0, d.ref, d.skin), 50),
         "rebuild: cell sort": (lambda: K.cell_order(d.pos, lo, cell, dims), 10),
-        "rebuild: half list": (lambda: K.build_half_list(d.pos, d.radius, d.skin, lo, cell, dims, cid), 10),
+        "rebuild: half list": (lambda: K.build_half_list(d.pos, d.radius, d.skin, lo, cell, dims, cid, d.body,
+                                                         d.period), 10),
         "rebuild: whole (sort, permute, list, carry, layout)": (d._rebuild, 10),
     }
     print(f"n = {d.n}, listed pairs {d.nbr.size}, touching {int(d.touch.sum())}")
