@@ -75,3 +75,29 @@ def test_shaped_grains_enter_as_clumps(tmp_path):
     assert len(d.bmass) > 0 and np.sum(d.body < 0) > 0  # both clumps and spheres went in
     assert d.ledger.inserted == d.n_grains + d.ledger.n_removed
     assert np.all(d.bvel[:, 0] > 0.1)  # carried by the flow (0.3 m/s mean inlet speed)
+
+
+def test_run_killed_with_sigkill_resumes_to_the_same_metrics(setup, tmp_path):
+    # the process is killed (SIGKILL) once its first checkpoint exists; wherever it stood, resuming
+    # from the checkpoint folder it left must end exactly as the uninterrupted run
+    import json
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    cfg, geo = setup
+    full = run(cfg, geo, tmp_path / "full", progress=False)
+    out = tmp_path / "killed"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parents[2]))
+    proc = subprocess.Popen([sys.executable, "-m", "transport.cli", "run", str(CONFIG), "-o", str(out), "--quiet"],
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while not (out / "checkpoint" / "latest.json").exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert (out / "checkpoint" / "latest.json").exists()
+    assert main(["run", str(CONFIG), "-o", str(out), "--resume", "--quiet"]) == 0
+    assert json.loads((out / "metrics.json").read_text()) == json.loads(json.dumps(full))
