@@ -162,6 +162,25 @@ def _plot(sim: Simulation, cfg: RunConfig, path: Path, rows: list) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+    # deposition map: every segment's plane, grains deposited (dark) and carried (light)
+    lay = cfg.layout()
+    coords, mask = dep.coords, dep.deposited
+    fig, axes = plt.subplots(len(lay.segments), 1, figsize=(9, 2.2 * len(lay.segments)), squeeze=False)
+    g = sim.dem.grains()
+    for k, (ax, name) in enumerate(zip(axes[:, 0], lay.segments)):
+        here = coords.segment == k
+        for sel, colour, label in ((here & ~mask, "#9ecae1", "carried"), (here & mask, "#08306b", "deposited")):
+            ax.scatter(coords.along[sel] * 1e3, g["position"][sel, 2] * 1e3, s=3, c=colour, label=label)
+        ax.set_xlim(0, lay.segment_length(name) * 1e3)
+        ax.set_ylim(0, lay.height * 1e3)
+        ax.set_aspect("equal")
+        ax.set_ylabel(f"{name}\nz [mm]")
+    axes[-1, 0].set_xlabel("distance along the segment [mm]")
+    axes[0, 0].legend(loc="upper right", fontsize=8)
+    axes[0, 0].set_title(f"grains at t = {sim.time:.3g} s", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path.with_name("deposition_map.png"), dpi=110)
+    plt.close(fig)
 
 
 def check_run_dir(run_dir, *, resume: bool, force: bool) -> None:

@@ -34,7 +34,7 @@ def test_run_keeps_the_ledger_and_is_deterministic(setup, tmp_path):
         exited = sum(int(v) for k, v in r.items() if k.startswith("exited_"))
         assert int(r["injected"]) == int(r["present"]) + exited
     assert sorted(p.name for p in (tmp_path / "a").iterdir()) == ["bed_profiles.png", "checkpoint", "config.toml",
-                                                                  "deposition.csv",
+                                                                  "deposition.csv", "deposition_map.png",
                                                                   "metrics.json", "snapshots", "timeseries.csv"]
     # the clean-fluid inflow is the configured rate (inlet velocity x inlet area) before grains arrive
     q_in = -float(rows(tmp_path / "a")[0]["flow_inlet_m3s"])
