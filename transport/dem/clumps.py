@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 __all__ = ["ClumpTemplate", "clump_template", "builtin_template", "BUILTIN_SPHERICITY", "dumbbell_spacing", "Clumps",
-           "quaternion_from_matrix", "matrix_from_quaternion"]
+           "quaternion_from_matrix", "matrix_from_quaternion", "clump_rows"]
 
 BUILTIN_SPHERICITY = {"S1": 0.92, "S2": 0.78, "S3": 1.0}
 
@@ -257,3 +257,48 @@ class Clumps:
     @classmethod
     def empty(cls, templates) -> "Clumps":
         return cls(templates, np.zeros(0, np.int64), np.zeros((0, 3)))
+
+
+def clump_rows(clumps: Clumps, density: float):
+    """(body rows, their sphere rows) of new clumps for the DEM state, grains of ``density`` [kg/m³].
+
+    The body frame is each template's principal frame (``q_body->space = q_user q_axes``);
+    a sphere row's ``body`` holds the clump's number from 0 in this batch.
+    """
+    rho = float(density)
+    bpos, bvel, bq, bL, bmass, bmom, bvol, counts, offs = [], [], [], [], [], [], [], [], []
+    rad, kind_of = [], []
+    for c in range(len(clumps)):
+        t = clumps.templates[clumps.kind[c]]
+        axes = np.array(t.principal_axes, float)
+        if np.linalg.det(axes) < 0:
+            axes[:, 2] *= -1.0
+        # body frame = principal frame: q_body->space = q_user * q_axes
+        rot = matrix_from_quaternion(clumps.orientation[c]) @ axes
+        q = quaternion_from_matrix(rot)
+        moments = rho * np.asarray(t.principal_moments, float)
+        w_body = rot.T @ clumps.omega[c]
+        bpos.append(clumps.position[c])
+        bvel.append(clumps.velocity[c])
+        bq.append(q)
+        bL.append(rot @ (moments * w_body))
+        bmass.append(rho * t.volume)
+        bvol.append(t.volume)
+        bmom.append(moments)
+        counts.append(len(t.radii))
+        offs.append(t.centres @ axes)  # rows: centres in the principal frame
+        rad.append(t.radii)
+        kind_of.append(np.full(len(t.radii), c))
+    offs = np.concatenate(offs)
+    rad = np.concatenate(rad)
+    kind_of = np.concatenate(kind_of)
+    bq = np.array(bq)
+    bpos = np.array(bpos)
+    world = np.concatenate([bpos[k][:, None] + matrix_from_quaternion(bq[k]) @ offs[bstart:bstart + m].T
+                            for k, (bstart, m) in enumerate(zip(np.cumsum([0] + counts[:-1]), counts))], axis=1).T
+    mass = np.array(bmass)[kind_of]
+    spheres = dict(pos=np.ascontiguousarray(world), vel=np.zeros((len(rad), 3)), omega=np.zeros((len(rad), 3)),
+                   radius=rad, mass=mass, inertia=0.4 * mass * rad**2, body=kind_of.astype(np.int64))
+    bodies = dict(bpos=bpos, bvel=np.array(bvel), bq=bq, bL=np.array(bL), bmass=np.array(bmass),
+                  bmoments=np.array(bmom), bvolume=np.array(bvol), counts=np.array(counts), boffset=offs)
+    return bodies, spheres

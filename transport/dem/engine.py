@@ -36,7 +36,7 @@ from ..io.atomic import write_atomic
 from . import _clump_kernels as CK
 from . import _kernels as K
 from . import _mesh_kernels as MK
-from .clumps import Clumps, matrix_from_quaternion, quaternion_from_matrix
+from .clumps import Clumps, clump_rows
 from .meshwalls import TriangleWalls
 from .walls import PeriodicBox, PlaneWalls, ServoWall, box_walls
 
@@ -166,7 +166,7 @@ class DEM:
         self.next_bid = 0
         self._empty_state()
         spheres = self._sphere_rows(position, velocity, omega, radius)
-        bodies = self._clump_rows(clumps) if clumps is not None and len(clumps) else None
+        bodies = clump_rows(clumps, material.density) if clumps is not None and len(clumps) else None
         r_all = np.concatenate([spheres["radius"]] + ([bodies[1]["radius"]] if bodies else []))
         if r_all.size == 0 and min_radius is None:
             raise ValueError("a DEM without grains needs min_radius (the smallest grain it will hold) [m]")
@@ -243,46 +243,6 @@ class DEM:
         mass = self.material.density * 4.0 / 3.0 * np.pi * rad**3
         return dict(pos=pos, vel=vel, omega=om, radius=rad, mass=mass, inertia=0.4 * mass * rad**2,
                     body=np.full(n, -1, np.int64))
-
-    def _clump_rows(self, clumps: Clumps):
-        """(body rows, their sphere rows) for new clumps; sphere ``body`` holds clump numbers from 0."""
-        rho = self.material.density
-        bpos, bvel, bq, bL, bmass, bmom, bvol, counts, offs = [], [], [], [], [], [], [], [], []
-        rad, kind_of = [], []
-        for c in range(len(clumps)):
-            t = clumps.templates[clumps.kind[c]]
-            axes = np.array(t.principal_axes, float)
-            if np.linalg.det(axes) < 0:
-                axes[:, 2] *= -1.0
-            # body frame = principal frame: q_body->space = q_user * q_axes
-            rot = matrix_from_quaternion(clumps.orientation[c]) @ axes
-            q = quaternion_from_matrix(rot)
-            moments = rho * np.asarray(t.principal_moments, float)
-            w_body = rot.T @ clumps.omega[c]
-            bpos.append(clumps.position[c])
-            bvel.append(clumps.velocity[c])
-            bq.append(q)
-            bL.append(rot @ (moments * w_body))
-            bmass.append(rho * t.volume)
-            bvol.append(t.volume)
-            bmom.append(moments)
-            counts.append(len(t.radii))
-            offs.append(t.centres @ axes)  # rows: centres in the principal frame
-            rad.append(t.radii)
-            kind_of.append(np.full(len(t.radii), c))
-        offs = np.concatenate(offs)
-        rad = np.concatenate(rad)
-        kind_of = np.concatenate(kind_of)
-        bq = np.array(bq)
-        bpos = np.array(bpos)
-        world = np.concatenate([bpos[k][:, None] + matrix_from_quaternion(bq[k]) @ offs[bstart:bstart + m].T
-                                for k, (bstart, m) in enumerate(zip(np.cumsum([0] + counts[:-1]), counts))], axis=1).T
-        mass = np.array(bmass)[kind_of]
-        spheres = dict(pos=np.ascontiguousarray(world), vel=np.zeros((len(rad), 3)), omega=np.zeros((len(rad), 3)),
-                       radius=rad, mass=mass, inertia=0.4 * mass * rad**2, body=kind_of.astype(np.int64))
-        bodies = dict(bpos=bpos, bvel=np.array(bvel), bq=bq, bL=np.array(bL), bmass=np.array(bmass),
-                      bmoments=np.array(bmom), bvolume=np.array(bvol), counts=np.array(counts), boffset=offs)
-        return bodies, spheres
 
     def _append(self, spheres: dict | None, bodies) -> None:
         """Add sphere rows and clump rows to the state (before a rebuild)."""
@@ -600,7 +560,7 @@ class DEM:
         removals and checkpoints; e.g. which template each came from)."""
         if not len(clumps):
             return
-        bodies = self._clump_rows(clumps)
+        bodies = clump_rows(clumps, self.material.density)
         self._grow(None, bodies)
         if tag is not None:
             self.btag[-len(clumps):] = np.asarray(tag, np.int64).reshape(len(clumps))
@@ -674,8 +634,8 @@ class DEM:
         """Everything the next step reads, written atomically (``.npz``); :meth:`load_checkpoint` resumes
         bit-identically."""
         arrays = {name: getattr(self, name) for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS}
-        arrays.update(fext_in=self._fext_in, text_in=self._text_in, wall_p=self.wall_p, wall_n=self.wall_n, wall_v=self.wall_v, wall_ref=self.wall_ref,
-                      gravity=self.gravity, period=self.period,
+        arrays.update(fext_in=self._fext_in, text_in=self._text_in, wall_p=self.wall_p, wall_n=self.wall_n,
+                      wall_v=self.wall_v, wall_ref=self.wall_ref, gravity=self.gravity, period=self.period,
                       scalars=np.array([self.time, self.dt, self.skin, self._r_max]),
                       counters=np.array([self.next_pid, self.next_bid, self.n, self.ledger.inserted,
                                          CHECKPOINT_VERSION], np.int64),
