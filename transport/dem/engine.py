@@ -708,7 +708,8 @@ class DEM:
     def kinetic_energy(self) -> tuple[float, float]:
         """Translational and rotational kinetic energy of the grains [J]."""
         free = self.body < 0
-        et = 0.5 * np.sum(self.mass[free, None] * self.vel[free] ** 2) + 0.5 * np.sum(self.bmass[:, None] * self.bvel**2)
+        et = (0.5 * np.sum(self.mass[free, None] * self.vel[free] ** 2)
+              + 0.5 * np.sum(self.bmass[:, None] * self.bvel**2))
         er = 0.5 * np.sum(self.inertia[free, None] * self.omega[free] ** 2)
         if len(self.bmass):
             er += 0.5 * float(np.sum(self.bL * self.omega[self.bmember[self.bstart[:-1]]]))
