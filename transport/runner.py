@@ -228,6 +228,7 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
         t = sim.time
         if rows_every.due(t):
             rows.append(sim.row())
+            _write_csv(run_dir / "timeseries.csv", rows)  # readable while the run goes on
         if snap_every.due(t):
             tag = f"{step:08d}"
             write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
@@ -246,8 +247,6 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             for old in ck.iterdir():
                 if old.is_dir() and old.name != folder:
                     shutil.rmtree(old)
-            if rows:
-                _write_csv(run_dir / "timeseries.csv", rows)
         if progress and step % 50 == 0:
             _progress(sim, end, t_wall0, t_sim0)
     if progress:
