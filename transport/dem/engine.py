@@ -199,8 +199,9 @@ class DEM:
 
     def _mark_external(self) -> None:
         """Remember the external forces the stored ``force``/``torque`` hold (see :meth:`run`)."""
-        self._fext_in = self.fext.copy()
-        self._text_in = self.text.copy()
+        # no copy while there are none (the common case: no memory per grain spent on it)
+        self._fext_in = self.fext.copy() if self.fext.any() else None
+        self._text_in = self.text.copy() if self.text.any() else None
 
     # ------------------------------------------------------------ building
 
@@ -506,8 +507,11 @@ class DEM:
             return stats
         t0 = time.perf_counter()
         # external forces set since the last force pass act from this step's first half kick on
-        self.force += self.fext - self._fext_in
-        self.torque += self.text - self._text_in
+        for stored, now, total in ((self._fext_in, self.fext, self.force), (self._text_in, self.text, self.torque)):
+            if stored is not None:
+                total += now - stored
+            elif now.any():
+                total += now
         K.kick(self.vel, self.omega, self.force, self.torque, self.mass, self.inertia, self.body, self.dt, 0.5)
         far = K.drift(self.pos, self.vel, self.body, self.dt, self.ref, self.skin)
         if len(self.bmass):
@@ -634,7 +638,9 @@ class DEM:
         """Everything the next step reads, written atomically (``.npz``); :meth:`load_checkpoint` resumes
         bit-identically."""
         arrays = {name: getattr(self, name) for name in _SPHERE_ARRAYS + _BODY_ARRAYS + _LIST_ARRAYS}
-        arrays.update(fext_in=self._fext_in, text_in=self._text_in, wall_p=self.wall_p, wall_n=self.wall_n,
+        zero = np.zeros((0, 3))
+        arrays.update(fext_in=zero if self._fext_in is None else self._fext_in,
+                      text_in=zero if self._text_in is None else self._text_in, wall_p=self.wall_p, wall_n=self.wall_n,
                       wall_v=self.wall_v, wall_ref=self.wall_ref, gravity=self.gravity, period=self.period,
                       scalars=np.array([self.time, self.dt, self.skin, self._r_max]),
                       counters=np.array([self.next_pid, self.next_bid, self.n, self.ledger.inserted,
@@ -668,7 +674,7 @@ class DEM:
             setattr(self, name, np.ascontiguousarray(d[name]))
         for name in ("wall_p", "wall_n", "wall_v", "wall_ref", "gravity", "period"):
             setattr(self, name, np.ascontiguousarray(d[name]))
-        self._fext_in, self._text_in = d["fext_in"].copy(), d["text_in"].copy()
+        self._fext_in, self._text_in = (None if len(d[k]) == 0 else d[k].copy() for k in ("fext_in", "text_in"))
         self.time, self.dt, self.skin, self._r_max = (float(x) for x in d["scalars"])
         self.next_pid, self.next_bid, self.n, inserted = (int(x) for x in d["counters"][:4])
         self.ledger = Ledger(inserted, dict(zip(d["removed_names"].tolist(), d["removed_counts"].tolist())))
