@@ -146,12 +146,10 @@ def test_buoyancy_through_the_hydrostatic_gradient():
 def test_update_interval_limits_the_transient():
     """Re_t ~ 0.1 (nearly Stokes): the DEM history against the ODE m dv/dt = (m - m_f) g - K(v) v (solve_ivp).
 
-    Error model. ``run(k)`` kicks by ``dt/2`` with the forces of the previous run's last step, so a drag held
-    over a block of k steps is applied as ``dt/2 f_(j-1) + (k - 1/2) dt f_j``: centred ``(k + 1) dt / 2`` behind the
-    block's midpoint. A lag ``delta`` on ``dv/dt = (v_t - v) / tau`` gives an error ``(delta/tau)(t/tau) e^(-t/tau) v_t``.
-    The first half kick also uses the forces of the DEM's construction (fext = 0, no buoyancy):
-    ``b = (dt / 2)(rho_f / rho_p) g / v_t = (dt / 2 tau) rho_f / (rho_p - rho_f)`` of v_t, decaying as ``e^(-t/tau)``.
-    Predicted maximum: ``max_t ((delta/tau)(t/tau) + b) e^(-t/tau)``; first order in dt.
+    Error model. External forces set before ``run(k)`` act from its first half kick on, so a drag
+    computed at the start of a block of k steps and held over it is centred ``k dt / 2`` behind the
+    block's midpoint. A lag ``delta`` on ``dv/dt = (v_t - v) / tau`` gives an error
+    ``(delta/tau)(t/tau) e^(-t/tau) v_t``, at most ``(delta/tau) / e``; first order in dt.
     """
     d = CASES[0][1]
     v_t = terminal_velocity(d, cd_di_felice_single)
@@ -169,14 +167,13 @@ def test_update_interval_limits_the_transient():
         hist, _ = settle_sphere(d, dt, 4 * steps_per_tau, every=every)
         t = dt * every * np.arange(len(hist))
         ref = solve_ivp(rhs, (0, t[-1]), [0.0], t_eval=t, rtol=1e-10, atol=1e-14 * v_t).y[0]
-        lag = (every + 1) * dt / 2 / tau
-        b = dt / (2 * tau) * RHO_F / (RHO_P - RHO_F)
+        lag = every * dt / 2 / tau
         s = np.linspace(0, 4, 4001)
-        return float(np.max(np.abs(hist - ref)) / v_t), float(np.max((lag * s + b) * np.exp(-s)))
+        return float(np.max(np.abs(hist - ref)) / v_t), float(np.max(lag * s * np.exp(-s)))
 
-    e1, p1 = measured_and_predicted(100, 1)  # measured 0.50 %, predicted 0.50 %
-    e1h, p1h = measured_and_predicted(200, 1)  # measured 0.25 %
-    e10, p10 = measured_and_predicted(100, 10)  # measured 2.2 %, predicted 2.1 %
+    e1, p1 = measured_and_predicted(100, 1)  # measured 0.185 %, predicted 0.184 %
+    e1h, p1h = measured_and_predicted(200, 1)  # measured 0.092 %
+    e10, p10 = measured_and_predicted(100, 10)  # measured 1.92 %, predicted 1.84 %
     assert e1 == pytest.approx(p1, rel=0.1)
     assert e10 == pytest.approx(p10, rel=0.1)
     assert e1h / e1 == pytest.approx(0.5, abs=0.05)  # first order in dt
