@@ -1,0 +1,518 @@
+"""Incompressible, volume-averaged laminar flow: cell-centred collocated FV, SIMPLEC and PISO.
+
+Equations (model A of Zhou et al. 2010, *J. Fluid Mech.* 661, 482, "set II";
+CFDEM's "model A"; reference study 003 eqs. 2–3, 004 eq. 3), fluid volume fraction
+``alpha`` (default 1 everywhere)::
+
+    d(alpha)/dt + div(alpha U) = 0
+    rho [ d(alpha U)/dt + div(alpha U U) ] = -alpha grad p + div(alpha mu grad U) + S_exp - K_imp U
+
+``p`` is the *dynamic* pressure: the hydrostatic head is not in it and the
+fluid equation has no gravity term, so buoyancy enters once, explicitly, in the
+particle force of the coupling (``-rho_f V_p g``), beside ``-V_p grad p``.
+``S_exp`` [N/m³] and ``K_imp`` [kg/(m³ s)] are the per-cell momentum source
+hook of the coupling (004 eqs. 4–5: ``K_imp = sum beta``, ``S_exp = sum beta v_p``).
+The transposed stress ``div(alpha mu (grad U)^T)`` is left out (it vanishes for
+uniform ``alpha``).
+
+Discretisation (Ferziger & Peric 2002, ch. 8; Moukalled, Mangani & Darwish 2016,
+ch. 15): implicit Euler in time; convection upwind with deferred correction to
+linear upwind (second order); diffusion with over-relaxed non-orthogonal
+correction (explicit); cell gradients by least squares; Rhie–Chow face fluxes
+``m_f = rho alpha_f [HbyA_f . S_f - (alpha V/a_P)_f grad(p)_f . S_f]`` with the
+time-step (ddt) and under-relaxation corrections that keep the converged
+steady solution independent of ``dt`` and of the relaxation factor. The
+pressure equation is SPD; it is solved by conjugate gradients preconditioned
+with a smoothed-aggregation AMG hierarchy (pyamg) built once and rebuilt on a
+fixed step schedule (``amg_rebuild_every``), so a resumed run repeats it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+from .boundary import PRESSURE, SYMMETRY, VELOCITY, WALL, BoundaryConditions
+from .mesh import FVMesh
+from .operators import FacePattern, LeastSquaresGradient, interpolate
+
+__all__ = ["FluidSolver", "StepInfo", "SteadyResult"]
+
+
+@dataclass(frozen=True)
+class StepInfo:
+    """One PISO step: ``dt`` [s], max Courant number, relative continuity residual, CG iterations per solve."""
+
+    time: float
+    dt: float
+    courant: float
+    continuity: float
+    pressure_iterations: tuple
+
+
+@dataclass(frozen=True)
+class SteadyResult:
+    """A SIMPLEC solve: iterations, final momentum residual and relative continuity residual, converged flag."""
+
+    iterations: int
+    momentum_residual: float
+    continuity: float
+    converged: bool
+
+
+def _positive(name, value) -> float:
+    v = float(value)
+    if not np.isfinite(v) or v <= 0:
+        raise ValueError(f"{name} = {value!r} must be a finite number > 0")
+    return v
+
+
+class FluidSolver:
+    """Laminar incompressible flow with a void fraction on an :class:`FVMesh`.
+
+    Parameters
+    ----------
+    mesh : FVMesh
+    rho : float
+        Fluid density [kg/m³].
+    mu : float
+        Dynamic viscosity [Pa s].
+    inlet_velocity, inlet_flow_rate, inlet_pressure, outlet_pressure, wall_velocity
+        Boundary conditions, see :meth:`BoundaryConditions.build`.
+    convection : {"linear_upwind", "upwind"}
+    n_correctors : int
+        PISO pressure correctors per step (default 2).
+    n_nonorth : int or None
+        Non-orthogonal correctors per pressure solve (default: 0 if the mesh's largest
+        non-orthogonality is below 5 degrees, else 1).
+    pressure_tol : float
+        Relative residual of the CG pressure solves (default 1e-10).
+    amg_rebuild_every : int
+        Rebuild the AMG hierarchy every this many steps (it is a preconditioner, so
+        an old one only costs iterations, never accuracy).
+    max_courant : float
+        :meth:`step` raises if the Courant number of the step exceeds it.
+
+    Attributes
+    ----------
+    U : (n_cells, 3) float64 [m/s]
+    p : (n_cells,) float64 [Pa]
+    alpha : (n_cells,) float64 [-]
+    mass_flux : (n_faces,) float64 [kg/s]
+        ``rho alpha_f U_f . S_f`` out of the owner.
+    time : float [s]
+    """
+
+    def __init__(self, mesh: FVMesh, rho: float, mu: float, *, inlet_velocity=None, inlet_flow_rate=None,
+                 inlet_pressure=None, outlet_pressure=None, wall_velocity=None, convection: str = "linear_upwind",
+                 n_correctors: int = 2, n_nonorth: int | None = None, pressure_tol: float = 1e-10,
+                 amg_rebuild_every: int = 50, max_courant: float = 5.0):
+        if not isinstance(mesh, FVMesh):
+            raise TypeError(f"mesh must be an FVMesh, got {type(mesh).__name__}")
+        if convection not in ("linear_upwind", "upwind"):
+            raise ValueError(f"convection = {convection!r} must be 'linear_upwind' or 'upwind'")
+        for name, v in (("n_correctors", n_correctors), ("amg_rebuild_every", amg_rebuild_every)):
+            if int(v) != v or v < 1:
+                raise ValueError(f"{name} = {v!r} must be an integer >= 1")
+        self.mesh = mesh
+        self.rho = _positive("rho", rho)
+        self.mu = _positive("mu", mu)
+        self.bc = BoundaryConditions.build(mesh, inlet_velocity=inlet_velocity, inlet_flow_rate=inlet_flow_rate,
+                                           inlet_pressure=inlet_pressure, outlet_pressure=outlet_pressure,
+                                           wall_velocity=wall_velocity)
+        self.convection = convection
+        self.n_correctors = int(n_correctors)
+        ni = mesh.n_internal_faces
+        if n_nonorth is None:
+            n_nonorth = 0 if (ni == 0 or mesh.nonorthogonality[:ni].max() < 5.0) else 1
+        if int(n_nonorth) != n_nonorth or n_nonorth < 0:
+            raise ValueError(f"n_nonorth = {n_nonorth!r} must be an integer >= 0")
+        self.n_nonorth = int(n_nonorth)
+        self.pressure_tol = _positive("pressure_tol", pressure_tol)
+        self.amg_rebuild_every = int(amg_rebuild_every)
+        self.max_courant = _positive("max_courant", max_courant)
+        n = mesh.n_cells
+        self.U = np.zeros((n, 3))
+        self.p = np.zeros(n)
+        self.alpha = np.ones(n)
+        self.alpha_old = np.ones(n)
+        self.mass_flux = np.zeros(mesh.n_faces)
+        self.source_explicit = np.zeros((n, 3))
+        self.source_implicit = np.zeros(n)
+        self.time = 0.0
+        self.n_steps = 0
+        self._amg = None
+        self._amg_built_at = -1
+        self.last_continuity = 0.0
+        self._geometry()
+        # boundary inflow through velocity inlets
+        b = self.bc.kind == VELOCITY
+        self.mass_flux[ni:][b] = self.rho * np.einsum("ij,ij->i", self.bc.velocity[b], mesh.face_area[ni:][b])
+
+    # ------------------------------------------------------------------ setup
+    def _geometry(self):
+        m = self.mesh
+        ni = m.n_internal_faces
+        self.own_i = m.owner[:ni]
+        self.nei = m.neighbour
+        self.own_b = m.owner[ni:]
+        S = m.face_area[:ni]
+        d = m.delta[:ni]
+        dS = np.einsum("ij,ij->i", d, S)
+        ss = np.einsum("ij,ij->i", S, S)
+        self.coef_int = ss / dS                          # |Delta|/|d| = |S|²/(d.S) [m]
+        self.k_int = S - d * (ss / dS)[:, None]          # non-orthogonal part of S [m²]
+        self.coef_b = m.face_mag[ni:] / m.wall_distance  # |S|/d_n [m]
+        self.normal_b = m.face_area[ni:] / m.face_mag[ni:, None]
+        self.grad = LeastSquaresGradient(m)
+        self.pattern = FacePattern(m)
+        kind = self.bc.kind
+        self.is_p = kind == PRESSURE
+        self.is_vel = kind == VELOCITY
+        self.is_wall = kind == WALL
+        self.is_sym = kind == SYMMETRY
+        self.fixed_U = self.is_vel | self.is_wall
+
+    def _sum_int(self, face_values: np.ndarray) -> np.ndarray:
+        """Net outflow per cell of an internal-face quantity ``(ni,)`` or ``(ni, k)`` (owner +, neighbour -)."""
+        n = self.mesh.n_cells
+        if face_values.ndim == 1:
+            return np.bincount(self.own_i, face_values, minlength=n) - np.bincount(self.nei, face_values, minlength=n)
+        return np.stack([self._sum_int(face_values[:, k]) for k in range(face_values.shape[1])], axis=1)
+
+    def _sum_b(self, face_values: np.ndarray) -> np.ndarray:
+        n = self.mesh.n_cells
+        if face_values.ndim == 1:
+            return np.bincount(self.own_b, face_values, minlength=n)
+        return np.stack([np.bincount(self.own_b, face_values[:, k], minlength=n)
+                         for k in range(face_values.shape[1])], axis=1)
+
+    # ------------------------------------------------------------------ public state hooks
+    def set_void_fraction(self, alpha) -> None:
+        """Set the fluid volume fraction of the coming step, (n_cells,) in (0, 1]; the previous one becomes old."""
+        a = np.asarray(alpha, dtype=np.float64)
+        if a.shape != (self.mesh.n_cells,):
+            raise ValueError(f"alpha must have shape ({self.mesh.n_cells},), got {a.shape}")
+        if not np.all((a > 0) & (a <= 1)):
+            raise ValueError(f"alpha must lie in (0, 1]; got min {a.min():.3g}, max {a.max():.3g}")
+        self.alpha = a.copy()
+
+    def set_momentum_source(self, explicit=None, implicit=None) -> None:
+        """Per-cell momentum source ``S_exp - K_imp U``: ``explicit`` (n_cells, 3) [N/m³], ``implicit`` (n_cells,) [kg/(m³ s)] >= 0."""
+        n = self.mesh.n_cells
+        if explicit is not None:
+            e = np.asarray(explicit, dtype=np.float64)
+            if e.shape != (n, 3):
+                raise ValueError(f"explicit source must have shape ({n}, 3), got {e.shape}")
+            self.source_explicit = e.copy()
+        if implicit is not None:
+            k = np.asarray(implicit, dtype=np.float64)
+            if k.shape != (n,):
+                raise ValueError(f"implicit source must have shape ({n},), got {k.shape}")
+            if np.any(k < 0):
+                raise ValueError(f"implicit source coefficient must be >= 0 (got min {k.min():.3g})")
+            self.source_implicit = k.copy()
+
+    # ------------------------------------------------------------------ boundary values, gradients
+    def boundary_velocity(self, U: np.ndarray | None = None) -> np.ndarray:
+        """(n_b, 3) velocity on the boundary faces [m/s]."""
+        U = self.U if U is None else U
+        Ub = U[self.own_b].copy()
+        Ub[self.fixed_U] = self.bc.velocity[self.fixed_U]
+        n = self.normal_b[self.is_sym]
+        Ub[self.is_sym] -= np.einsum("ij,ij->i", Ub[self.is_sym], n)[:, None] * n
+        return Ub
+
+    def boundary_pressure(self, p: np.ndarray | None = None) -> np.ndarray:
+        """(n_b,) pressure on the boundary faces [Pa]."""
+        p = self.p if p is None else p
+        pb = p[self.own_b].copy()
+        pb[self.is_p] = self.bc.pressure[self.is_p]
+        return pb
+
+    def velocity_gradient(self, U: np.ndarray | None = None) -> np.ndarray:
+        """(n_cells, 3, 3) [1/s], ``G[c, i, j] = dU_j / dx_i``."""
+        U = self.U if U is None else U
+        return self.grad(U, self.boundary_velocity(U))
+
+    def pressure_gradient(self, p: np.ndarray | None = None) -> np.ndarray:
+        """(n_cells, 3) [Pa/m]."""
+        p = self.p if p is None else p
+        return self.grad(p, self.boundary_pressure(p))
+
+    # ------------------------------------------------------------------ momentum
+    def _alpha_faces(self):
+        a_int = interpolate(self.mesh, self.alpha)
+        return a_int, self.alpha[self.own_b]
+
+    def _assemble_momentum(self, dt: float | None):
+        """Matrix (diag, upper, lower) and right-hand side ``b`` (n, 3) without the pressure gradient."""
+        m = self.mesh
+        ni = m.n_internal_faces
+        n = m.n_cells
+        V = m.cell_volume
+        a_int, a_b = self._alpha_faces()
+        flux = self.mass_flux[:ni]
+        gam = self.mu * a_int * self.coef_int
+        upper = -gam + np.minimum(flux, 0.0)
+        lower = -gam - np.maximum(flux, 0.0)
+        diag = np.bincount(self.own_i, gam + np.maximum(flux, 0.0), minlength=n) + np.bincount(
+            self.nei, gam + np.maximum(-flux, 0.0), minlength=n)
+        b = np.zeros((n, 3))
+        U = self.U
+        Ub = self.boundary_velocity()
+        G = self.grad(U, Ub)
+        # boundary diffusion (walls, velocity inlets, symmetry planes)
+        gb = np.where(self.is_p, 0.0, self.mu * a_b * self.coef_b)
+        fb = self.mass_flux[ni:]
+        conv_diag = np.where(self.is_p, np.maximum(fb, 0.0), 0.0) + np.where(self.is_vel, np.maximum(fb, 0.0), 0.0)
+        diag += self._sum_b(gb + conv_diag)
+        inflow = np.where(self.is_vel | self.is_p, -np.minimum(fb, 0.0), 0.0)
+        # inflow carries the face value: the inlet velocity, or (pressure faces) the cell value, lagged
+        b += self._sum_b(gb[:, None] * Ub + inflow[:, None] * Ub)
+        # non-orthogonal diffusion correction (explicit)
+        if np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None]):
+            Gf = interpolate(m, G)
+            corr = (self.mu * a_int)[:, None] * np.einsum("fd,fdc->fc", self.k_int, Gf)
+            b += self._sum_int(corr)
+        # deferred correction: upwind -> linear upwind
+        if self.convection == "linear_upwind":
+            up = np.where(flux >= 0, self.own_i, self.nei)
+            r = m.face_centre[:ni] - m.cell_centre[up]
+            ho = np.einsum("fd,fdc->fc", r, G[up])
+            b -= self._sum_int(flux[:, None] * ho)
+        if dt is not None:
+            t = self.rho * V / dt
+            diag += t * self.alpha
+            b += (t * self.alpha_old)[:, None] * self._U_old
+        diag += V * self.source_implicit
+        b += V[:, None] * self.source_explicit
+        return diag, upper, lower, b
+
+    def _offdiag_times(self, upper, lower, U):
+        n = self.mesh.n_cells
+        out = np.empty_like(U)
+        for k in range(U.shape[1]):
+            out[:, k] = np.bincount(self.own_i, upper * U[self.nei, k], minlength=n) + np.bincount(
+                self.nei, lower * U[self.own_i, k], minlength=n)
+        return out
+
+    def _solve_momentum(self, A, rhs, U0):
+        if self.mesh.n_cells <= 20000:
+            lu = spla.splu(A.tocsc())
+            return lu.solve(rhs)
+        Dinv = 1.0 / A.diagonal()
+        M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
+        out = np.empty_like(U0)
+        for k in range(3):
+            out[:, k], info = spla.bicgstab(A, rhs[:, k], x0=U0[:, k], rtol=1e-8, M=M, maxiter=500)
+        return out
+
+    # ------------------------------------------------------------------ pressure
+    def _pressure_matrix_solver(self, A):
+        import pyamg
+
+        rebuild = self._amg is None or (self.n_steps - self._amg_built_at) >= self.amg_rebuild_every
+        if rebuild:
+            self._amg = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
+            self._amg_built_at = self.n_steps
+        return self._amg.aspreconditioner(cycle="V")
+
+    def _correct(self, diag, upper, lower, b, *, dt=None, relax=1.0, U_prev=None, flux_prev=None, simplec=False,
+                 p_relax=1.0):
+        """One pressure correction: Rhie–Chow fluxes, pressure equation, conservative fluxes, velocity update."""
+        m = self.mesh
+        ni = m.n_internal_faces
+        V = m.cell_volume
+        rho = self.rho
+        a_int, a_b = self._alpha_faces()
+        HbyA = (b - self._offdiag_times(upper, lower, self.U)) / diag[:, None]
+        gp = self.pressure_gradient()
+        D = self.alpha * V / diag
+        if simplec:
+            h1 = np.bincount(self.own_i, upper, minlength=m.n_cells) + np.bincount(self.nei, lower, minlength=m.n_cells)
+            Dt = self.alpha * V / (diag + h1)
+            HbyA = HbyA + (Dt - D)[:, None] * gp
+            D = Dt
+        S = m.face_area[:ni]
+        phi_star = np.einsum("fc,fc->f", interpolate(m, HbyA), S)
+        if dt is not None:  # ddt correction: old face fluxes in place of interpolated old velocities
+            c = interpolate(m, rho * self.alpha_old * V / (dt * diag))
+            a_old = interpolate(m, self.alpha_old)
+            phi_old = self._flux_old[:ni] / (rho * a_old)
+            phi_star += c * (phi_old - np.einsum("fc,fc->f", interpolate(m, self._U_old), S))
+        if relax < 1.0 and U_prev is not None:  # relaxation correction (Majumdar 1988)
+            phi_prev = flux_prev[:ni] / (rho * a_int)
+            phi_star += (1.0 - relax) * (phi_prev - np.einsum("fc,fc->f", interpolate(m, U_prev), S))
+        mstar_int = rho * a_int * phi_star
+        Sb = m.face_area[ni:]
+        mstar_b = np.zeros(m.n_faces - ni)
+        mstar_b[self.is_vel] = rho * a_b[self.is_vel] * np.einsum("ij,ij->i", self.bc.velocity[self.is_vel],
+                                                                   Sb[self.is_vel])
+        mstar_b[self.is_p] = rho * a_b[self.is_p] * np.einsum("ij,ij->i", HbyA[self.own_b[self.is_p]], Sb[self.is_p])
+        gam_int = rho * a_int * interpolate(m, D)
+        cp = gam_int * self.coef_int
+        gam_b = np.where(self.is_p, rho * a_b * D[self.own_b] * self.coef_b, 0.0)
+        diag_p = np.bincount(self.own_i, cp, minlength=m.n_cells) + np.bincount(self.nei, cp, minlength=m.n_cells)
+        diag_p += self._sum_b(gam_b)
+        A = self.pattern.matrix(diag_p, -cp, -cp)
+        div = self._sum_int(mstar_int) + self._sum_b(mstar_b)
+        if dt is not None:
+            div += rho * V * (self.alpha - self.alpha_old) / dt
+        rhs0 = -div + self._sum_b(gam_b * self.bc.pressure)
+        M = self._pressure_matrix_solver(A)
+        p = self.p.copy()
+        iters = []
+        nonorth = np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None])
+        corr = np.zeros(ni)
+        for _ in range(self.n_nonorth + 1 if nonorth else 1):
+            if nonorth:
+                corr = gam_int * np.einsum("fd,fd->f", interpolate(m, self.pressure_gradient(p)), self.k_int)
+            rhs = rhs0 + self._sum_int(corr)
+            count = [0]
+
+            def cb(_x):
+                count[0] += 1
+
+            p, info = spla.cg(A, rhs, x0=p, rtol=self.pressure_tol, atol=0.0, M=M, maxiter=1000, callback=cb)
+            if info != 0:
+                raise FloatingPointError(f"pressure CG did not converge to {self.pressure_tol:g} (info {info})")
+            iters.append(count[0])
+        flux = self.mass_flux.copy()
+        flux[:ni] = mstar_int - (cp * (p[self.nei] - p[self.own_i]) + corr)
+        flux[ni:] = mstar_b - gam_b * (self.bc.pressure - p[self.own_b])
+        self.mass_flux = flux
+        self.p = self.p + p_relax * (p - self.p) if p_relax < 1.0 else p
+        self.U = HbyA - D[:, None] * self.pressure_gradient()
+        return iters, div
+
+    def continuity_residual(self, dt: float | None = None) -> float:
+        """``sum_cells |sum_f m_f + rho V d(alpha)/dt| / (sum of boundary inflow)`` of the current fluxes [-]."""
+        ni = self.mesh.n_internal_faces
+        res = self._sum_int(self.mass_flux[:ni]) + self._sum_b(self.mass_flux[ni:])
+        if dt is not None:
+            res += self.rho * self.mesh.cell_volume * (self.alpha - self.alpha_old) / dt
+        inflow = -self.mass_flux[ni:][self.mass_flux[ni:] < 0].sum()
+        scale = inflow if inflow > 0 else max(np.abs(self.mass_flux).max(), 1e-300)
+        return float(np.abs(res).sum() / scale)
+
+    # ------------------------------------------------------------------ drivers
+    def solve_steady(self, *, max_iterations: int = 2000, tol: float = 1e-10, relax_u: float = 0.9) -> SteadyResult:
+        """SIMPLEC iterations to a steady state (``alpha`` and the sources held fixed).
+
+        Converged when the normalised momentum residual
+        ``|b - alpha V grad p - A U|_1 / |diag(A) U|_1`` of the unrelaxed equation,
+        evaluated before each iteration, drops below ``tol``.
+        """
+        if not 0 < relax_u <= 1:
+            raise ValueError(f"relax_u = {relax_u!r} must lie in (0, 1]")
+        self.alpha_old = self.alpha.copy()
+        res = np.inf
+        for it in range(1, max_iterations + 1):
+            diag, upper, lower, b = self._assemble_momentum(None)
+            V = self.mesh.cell_volume
+            gp = self.pressure_gradient()
+            bp = b - (self.alpha * V)[:, None] * gp
+            r = bp - diag[:, None] * self.U - self._offdiag_times(upper, lower, self.U)
+            res = float(np.abs(r).sum() / max(np.abs(diag[:, None] * self.U).sum(), 1e-300))
+            if it > 2 and res < tol:
+                return SteadyResult(it - 1, res, self.continuity_residual(), True)
+            U_prev, flux_prev = self.U.copy(), self.mass_flux.copy()
+            diag_r = diag / relax_u
+            b_r = b + ((1.0 - relax_u) * diag_r)[:, None] * self.U
+            A = self.pattern.matrix(diag_r, upper, lower)
+            self.U = self._solve_momentum(A, b_r - (self.alpha * V)[:, None] * gp, self.U)
+            self._correct(diag_r, upper, lower, b_r, relax=relax_u, U_prev=U_prev, flux_prev=flux_prev,
+                          simplec=True)
+            if not np.all(np.isfinite(self.U)):
+                raise FloatingPointError(f"SIMPLEC diverged at iteration {it} (non-finite velocity)")
+        return SteadyResult(max_iterations, res, self.continuity_residual(), False)
+
+    def courant(self, dt: float) -> float:
+        """Largest cell Courant number ``dt sum_f |m_f| / (2 rho alpha V)`` for the current fluxes [-]."""
+        ni = self.mesh.n_internal_faces
+        a = np.abs(self.mass_flux)
+        tot = np.bincount(self.own_i, a[:ni], minlength=self.mesh.n_cells) + np.bincount(
+            self.nei, a[:ni], minlength=self.mesh.n_cells) + self._sum_b(a[ni:])
+        return float((dt * tot / (2 * self.rho * self.alpha * self.mesh.cell_volume)).max())
+
+    def step(self, dt: float, *, momentum_predictor: bool = True) -> StepInfo:
+        """Advance one time step with PISO.
+
+        Order::
+
+            U_old, alpha_old, flux_old <- current
+            assemble momentum with the current face fluxes (implicit Euler, sources)
+            momentum predictor: solve A U = b - alpha V grad p_old
+            repeat n_correctors times:
+                HbyA <- (b - offdiag(A) U) / diag(A)
+                Rhie–Chow fluxes of HbyA + ddt correction
+                solve the pressure equation (n_nonorth + 1 times, non-orthogonal correction)
+                fluxes <- conservative; U <- HbyA - (alpha V / a_P) grad p
+            time += dt
+        """
+        dt = _positive("dt", dt)
+        co = self.courant(dt)
+        if co > self.max_courant:
+            raise ValueError(f"dt = {dt:g} s gives a Courant number {co:.3g} above max_courant = {self.max_courant:g}; "
+                             f"use dt <= {dt * self.max_courant / co:.3g} s")
+        self._U_old = self.U.copy()
+        self._flux_old = self.mass_flux.copy()
+        diag, upper, lower, b = self._assemble_momentum(dt)
+        if momentum_predictor:
+            A = self.pattern.matrix(diag, upper, lower)
+            gp = self.pressure_gradient()
+            self.U = self._solve_momentum(A, b - (self.alpha * self.mesh.cell_volume)[:, None] * gp, self.U)
+        iters = []
+        for _ in range(self.n_correctors):
+            it, _ = self._correct(diag, upper, lower, b, dt=dt)
+            iters += it
+        if not (np.all(np.isfinite(self.U)) and np.all(np.isfinite(self.p))):
+            raise FloatingPointError(f"the flow diverged at t = {self.time + dt:g} s (dt = {dt:g} s): non-finite U or p")
+        self.last_continuity = self.continuity_residual(dt)
+        self.alpha_old = self.alpha.copy()
+        self.time += dt
+        self.n_steps += 1
+        return StepInfo(self.time, dt, co, self.last_continuity, tuple(iters))
+
+    # ------------------------------------------------------------------ outputs
+    def flow_rates(self) -> dict:
+        """Volumetric fluid flow rate out of each patch, ``sum_f m_f / rho`` [m³/s] (negative into the domain)."""
+        return {name: float(self.mass_flux[self.mesh.patch_faces(name)].sum() / self.rho)
+                for name in self.mesh.patch_names}
+
+    def wall_shear_stress(self) -> np.ndarray:
+        """(n_faces - n_internal_faces, 3) [Pa]: ``mu (U_P - U_w)_t / d_n`` on wall faces, zero elsewhere.
+
+        The shear the fluid exerts on the wall, in the direction of the near-wall flow.
+        """
+        Ub = self.boundary_velocity()
+        du = self.U[self.own_b] - Ub
+        n = self.normal_b
+        dt_ = du - np.einsum("ij,ij->i", du, n)[:, None] * n
+        tau = self.mu * dt_ / self.mesh.wall_distance[:, None]
+        tau[~self.is_wall] = 0.0
+        return tau
+
+    def cell_wall_shear(self) -> np.ndarray:
+        """(n_cells, 3) [Pa]: area-weighted mean wall shear over each cell's wall faces (zero off the walls)."""
+        ni = self.mesh.n_internal_faces
+        area = np.where(self.is_wall, self.mesh.face_mag[ni:], 0.0)
+        tot = self._sum_b(area)
+        s = self._sum_b(self.wall_shear_stress() * area[:, None])
+        return s / np.where(tot > 0, tot, 1.0)[:, None]
+
+    def vorticity(self) -> np.ndarray:
+        """(n_cells, 3) [1/s]: curl U from the least-squares velocity gradient."""
+        G = self.velocity_gradient()
+        return np.column_stack([G[:, 1, 2] - G[:, 2, 1], G[:, 2, 0] - G[:, 0, 2], G[:, 0, 1] - G[:, 1, 0]])
+
+    def write_vtu(self, path) -> None:
+        """Cell fields U [m/s], p [Pa], alpha [-], wall_shear [Pa], vorticity [1/s] as VTK ``.vtu`` (atomic)."""
+        from .output import write_fluid_vtu
+
+        write_fluid_vtu(path, self.mesh, {"U": self.U, "p": self.p, "alpha": self.alpha,
+                                          "wall_shear": self.cell_wall_shear(), "vorticity": self.vorticity()})
+
