@@ -264,8 +264,12 @@ class FluidSolver:
         U = self.U
         Ub = self.boundary_velocity()
         G = self.grad(U, Ub)
-        # boundary diffusion (walls, velocity inlets, symmetry planes)
-        gb = np.where(self.is_p, 0.0, self.mu * a_b * self.coef_b)
+        # boundary diffusion: walls and velocity inlets implicitly; a symmetry plane takes only the
+        # normal part, -Gamma_b (U_P . n) n, explicitly (tangential components see no lag)
+        gb = np.where(self.fixed_U, self.mu * a_b * self.coef_b, 0.0)
+        gs = np.where(self.is_sym, self.mu * a_b * self.coef_b, 0.0)
+        un = np.einsum("ij,ij->i", U[self.own_b], self.normal_b)
+        b -= self._sum_b((gs * un)[:, None] * self.normal_b)
         fb = self.mass_flux[ni:]
         conv_diag = np.where(self.is_p, np.maximum(fb, 0.0), 0.0) + np.where(self.is_vel, np.maximum(fb, 0.0), 0.0)
         diag += self._sum_b(gb + conv_diag)
@@ -399,16 +403,38 @@ class FluidSolver:
         return float(np.abs(res).sum() / scale)
 
     # ------------------------------------------------------------------ drivers
-    def solve_steady(self, *, max_iterations: int = 2000, tol: float = 1e-10, relax_u: float = 0.9) -> SteadyResult:
-        """SIMPLEC iterations to a steady state (``alpha`` and the sources held fixed).
+    def momentum_residual(self) -> float:
+        """``|b - alpha V grad p - A U|_1 / |diag(A) U|_1`` of the steady momentum equation at the current state."""
+        diag, upper, lower, b = self._assemble_momentum(None)
+        bp = b - (self.alpha * self.mesh.cell_volume)[:, None] * self.pressure_gradient()
+        r = bp - diag[:, None] * self.U - self._offdiag_times(upper, lower, self.U)
+        return float(np.abs(r).sum() / max(np.abs(diag[:, None] * self.U).sum(), 1e-300))
 
-        Converged when the normalised momentum residual
-        ``|b - alpha V grad p - A U|_1 / |diag(A) U|_1`` of the unrelaxed equation,
-        evaluated before each iteration, drops below ``tol``.
+    def solve_steady(self, *, method: str = "auto", max_iterations: int = 2000, tol: float = 1e-10,
+                     relax_u: float = 0.9) -> SteadyResult:
+        """Steady state with ``alpha`` and the sources held fixed.
+
+        ``method="coupled"`` solves momentum and continuity together by sparse LU,
+        with Picard iterations for the convecting fluxes and explicit corrections
+        (:mod:`.coupled`; converged when the velocity changes by less than ``tol``
+        relative); ``"simplec"`` iterates SIMPLEC (converged when the normalised
+        momentum residual, see :meth:`momentum_residual`, drops below ``tol``);
+        ``"auto"`` is coupled on orthogonal meshes (largest non-orthogonality
+        below 5 degrees) up to 10^5 cells, SIMPLEC otherwise (the coupled path lags the
+        non-orthogonal diffusion correction, which converges slowly on tetrahedra).
         """
+        if method not in ("auto", "coupled", "simplec"):
+            raise ValueError(f"method = {method!r} must be 'auto', 'coupled' or 'simplec'")
         if not 0 < relax_u <= 1:
             raise ValueError(f"relax_u = {relax_u!r} must lie in (0, 1]")
         self.alpha_old = self.alpha.copy()
+        ni = self.mesh.n_internal_faces
+        orthogonal = ni == 0 or float(self.mesh.nonorthogonality[:ni].max()) < 5.0
+        if method == "coupled" or (method == "auto" and orthogonal and self.mesh.n_cells <= 100000):
+            from .coupled import solve_coupled
+
+            it, change = solve_coupled(self, max_iterations=min(max_iterations, 50), tol=tol)
+            return SteadyResult(it, self.momentum_residual(), self.continuity_residual(), change < tol)
         res = np.inf
         for it in range(1, max_iterations + 1):
             diag, upper, lower, b = self._assemble_momentum(None)
@@ -508,6 +534,33 @@ class FluidSolver:
         """(n_cells, 3) [1/s]: curl U from the least-squares velocity gradient."""
         G = self.velocity_gradient()
         return np.column_stack([G[:, 1, 2] - G[:, 2, 1], G[:, 2, 0] - G[:, 0, 2], G[:, 0, 1] - G[:, 1, 0]])
+
+    def sample(self, points) -> dict:
+        """Fields at arbitrary points (m, 3) [m], for the coupling.
+
+        Returns a dict: ``cell`` (m,) int (-1 outside the mesh), ``U`` (m, 3) [m/s]
+        reconstructed linearly from the cell gradient, ``grad_p`` (m, 3) [Pa/m],
+        ``vorticity`` (m, 3) [1/s] and ``alpha`` (m,) [-] of the holding cell
+        (NaN outside the mesh).
+        """
+        from .sampling import Locator
+
+        if getattr(self, "_locator", None) is None:
+            self._locator = Locator(self.mesh)
+        x = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        cell = self._locator(x)
+        ok = cell >= 0
+        c = cell[ok]
+        G = self.velocity_gradient()
+        U = np.full((len(x), 3), np.nan)
+        U[ok] = self.U[c] + np.einsum("mi,mij->mj", x[ok] - self.mesh.cell_centre[c], G[c])
+        gp = np.full((len(x), 3), np.nan)
+        gp[ok] = self.pressure_gradient()[c]
+        w = np.full((len(x), 3), np.nan)
+        w[ok] = np.column_stack([G[c, 1, 2] - G[c, 2, 1], G[c, 2, 0] - G[c, 0, 2], G[c, 0, 1] - G[c, 1, 0]])
+        a = np.full(len(x), np.nan)
+        a[ok] = self.alpha[c]
+        return {"cell": cell, "U": U, "grad_p": gp, "vorticity": w, "alpha": a}
 
     def write_vtu(self, path) -> None:
         """Cell fields U [m/s], p [Pa], alpha [-], wall_shear [Pa], vorticity [1/s] as VTK ``.vtu`` (atomic)."""
