@@ -1,0 +1,140 @@
+"""Fluid solver against analytic flows: plane Poiseuille (order, cubic law), PISO start-up, continuity,
+the flow split of an X-junction, and a tetrahedral slot (slow tier)."""
+
+import numpy as np
+import pytest
+
+from transport.fluid import FluidSolver, slot_mesh
+from transport.fluid.verify import (
+    FLUID_CASES, cubic_law, cubic_law_ratios, junction_split, poiseuille_convergence, poiseuille_flow_rate,
+    startup_flow_rate,
+)
+
+
+def test_poiseuille_second_order():
+    """Q_h / Q - 1 = 2 / N^2 exactly (derivation in transport.fluid.verify's docstring: the wall-cell offset
+    G h^2 / 8 mu plus the midpoint-rule excess G w h^2 / 24 mu, times 12 mu / (G w^3))."""
+    slope, err = poiseuille_convergence((4, 8, 16))
+    assert abs(slope - 2.0) <= 0.2  # issue: slope 2 +- 0.2 over N = 4, 8, 16
+    assert np.allclose(err, 2.0 / np.array([4, 8, 16]) ** 2, rtol=1e-9, atol=0)
+
+
+def test_poiseuille_n10_is_two_percent():
+    """At N = 10 the scheme's error is 2 / 10^2 = 2.0 % (the issue's 'within 2 %' is met with no margin)."""
+    ratio, cont = poiseuille_flow_rate(10)
+    assert ratio - 1.0 == pytest.approx(0.02, rel=1e-9)
+    assert cont < 1e-8
+
+
+def test_cubic_law_three_apertures():
+    """w = 0.8, 1.2, 1.6 mm at a 0.08 mm cell (N = 10, 15, 20): each within 3 % of w^3 dp H / (12 mu L), and
+    log Q against log w has slope 3 to within the spread of the 2/N^2 errors."""
+    w = np.array([0.8e-3, 1.2e-3, 1.6e-3])
+    ratios = cubic_law_ratios(tuple(w))
+    assert np.all(np.abs(ratios - 1) <= 0.03)
+    # Q per unit height ~ ratio * w^3; the fitted exponent deviates by d ln(ratio) / d ln(w) (< 0.04 here)
+    exponent = np.polyfit(np.log(w), np.log(ratios * w**3), 1)[0]
+    assert abs(exponent - 3.0) < 0.04
+
+
+def test_velocity_inlet_gives_its_flow_rate_and_linear_pressure():
+    """A flow-rate inlet: Q is imposed to round-off; downstream of the entrance the pressure falls as
+    12 mu Q / (w^3 H) per metre (cubic law, corrected by the scheme's 1 + 2/N^2)."""
+    w, n = 1e-3, 8
+    h = w / n
+    m = slot_mesh(60 * h, w, n, n_along=60)
+    q = 2e-11
+    s = FluidSolver(m, 1000.0, 1e-3, inlet_flow_rate=q)
+    r = s.solve_steady()
+    assert r.converged and r.continuity < 1e-8
+    rates = s.flow_rates()
+    assert rates["inlet"] == pytest.approx(-q, rel=1e-12)
+    assert rates["outlet_main"] == pytest.approx(q, rel=1e-10)
+    x = m.cell_centre[:, 0]
+    tail = x > 30 * h  # the plug inflow develops within a few apertures
+    slope = np.polyfit(x[tail], s.p[tail], 1)[0]
+    expected = -12e-3 * q / (w**3 * h) / (1 + 2 / n**2)
+    assert slope == pytest.approx(expected, rel=1e-3)
+
+
+def test_piso_startup_against_series():
+    """Pressure step from rest: PISO Q(0.1 tau) within 2 % of 1 - 96/pi^4 sum exp(-n^2 pi^2 t/tau)/n^4
+    (implicit Euler with 100 steps: first-order error ~ dt pi^2 / tau / 2 = 0.5 %)."""
+    ratio, cont = startup_flow_rate(0.1)
+    assert abs(ratio - 1.0) < 0.02
+    assert cont < 1e-8  # issue: continuity < 1e-8 relative, every step
+
+
+def test_piso_continuity_every_step():
+    check = FLUID_CASES["continuity_piso"]()
+    assert check.ok, check
+
+
+def test_piso_reaches_the_steady_solution():
+    """dt-independence of the steady state (Rhie–Chow with the ddt correction): PISO marched to steady
+    matches the coupled steady solve's flow rate to 1e-6."""
+    w, n, mu = 1e-3, 6, 0.1
+    h = w / n
+    m = slot_mesh(8 * h, w, n, n_along=8)
+    a = FluidSolver(m, 1000.0, mu, inlet_pressure=1.0)
+    a.solve_steady()
+    b = FluidSolver(m, 1000.0, mu, inlet_pressure=1.0)
+    tau = 1000.0 * w**2 / mu
+    for _ in range(60):
+        b.step(tau / 4)  # 15 tau: exp(-pi^2 15) transient left
+    assert b.flow_rates()["outlet_main"] == pytest.approx(a.flow_rates()["outlet_main"], rel=1e-6)
+
+
+def test_x_junction_split_matches_resistor_network():
+    """Equal plane slots at Re = 0.04: the outlets share the inflow as 1/L_i / sum 1/L_j within 3 %."""
+    measured, predicted, cont, re = junction_split()
+    assert re < 0.1
+    assert np.all(np.abs(measured / predicted - 1) <= 0.03)
+    assert measured.sum() == pytest.approx(1.0, rel=1e-9)  # all the inflow leaves through the outlets
+    assert cont < 1e-8
+
+
+def test_unstable_dt_is_an_error():
+    m = slot_mesh(8e-4, 1e-3, 4, n_along=4)
+    s = FluidSolver(m, 1000.0, 1e-3, inlet_velocity=1.0, max_courant=1.0)
+    with pytest.raises(ValueError, match="Courant"):
+        s.step(1.0)
+
+
+@pytest.mark.slow
+def test_tetrahedral_slot(tmp_path):
+    """The same plane Poiseuille flow on ~4400 gmsh tetrahedra (about the cell count of the hexahedral
+    N = 10 slot of the same box, 4000 cells): measured Q error -5.2 % (hex: +2.0 %); asserted below 10 %."""
+    gmsh = pytest.importorskip("gmsh")
+    from transport.fluid import read_fv_mesh
+
+    w, L, H = 1e-3, 4e-3, 1e-3
+    path = tmp_path / "box.msh"
+    gmsh.initialize()
+    try:
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add("box")
+        gmsh.model.occ.addBox(0, 0, 0, L, w, H)
+        gmsh.model.occ.synchronize()
+        groups = {}
+        for dim, tag in gmsh.model.getEntities(2):
+            c = gmsh.model.occ.getCenterOfMass(dim, tag)
+            name = ("inlet" if abs(c[0]) < 1e-12 else "outlet_main" if abs(c[0] - L) < 1e-12 else
+                    "wall_main" if abs(c[1]) < 1e-12 or abs(c[1] - w) < 1e-12 else "symmetry")
+            groups.setdefault(name, []).append(tag)
+        for k, (name, tags) in enumerate(groups.items()):
+            gmsh.model.addPhysicalGroup(2, tags, k + 1, name)
+        gmsh.model.addPhysicalGroup(3, [1], 100, "fluid")
+        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.17 * w)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", 0.17 * w)
+        gmsh.model.mesh.generate(3)
+        gmsh.write(str(path))
+    finally:
+        gmsh.finalize()
+    m = read_fv_mesh(path)
+    s = FluidSolver(m, 1000.0, 1e-3, inlet_pressure=1.0)
+    r = s.solve_steady(method="simplec", tol=1e-8, max_iterations=3000)
+    assert r.converged and r.continuity < 1e-8
+    err = s.flow_rates()["outlet_main"] / cubic_law(w, 1.0, H, L, 1e-3) - 1
+    print(f"tetrahedra {m.n_cells}: Q error {err:+.4f}")
+    assert abs(err) < 0.10
