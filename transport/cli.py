@@ -2,6 +2,7 @@
 
     transport bench slot-settle [--init DATA] [--n 20000] [--steps 20000] [--threads N]
                                 [--rolling cdt|epsd2] [--dump FILE]
+    transport verify dem|fluid [CASE ...] [--json]
 
 Errors end with exit code 2 and one line on stderr.
 """
@@ -50,16 +51,30 @@ def _parser() -> argparse.ArgumentParser:
                          "tolerance and ok for each; exit 1 if any fails.")
     vd.add_argument("cases", nargs="*", help="case names (default: all)")
     vd.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
+    vf = vsub.add_parser("fluid", help="fluid solver against analytic flows (Poiseuille, cubic law, junction split)",
+                         description="Run the fluid validation cases (all by default) and print measured, expected, "
+                         "tolerance and ok for each; exit 1 if any fails.")
+    vf.add_argument("cases", nargs="*", help="case names (default: all)")
+    vf.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
     return p
 
 
 def _verify_dem(args) -> int:
-    import json
-
     from .verify import run_dem_cases
 
-    checks = run_dem_cases(args.cases)
-    if args.json:
+    return _print_checks(run_dem_cases(args.cases), args.json)
+
+
+def _verify_fluid(args) -> int:
+    from .fluid.verify import run_fluid_cases
+
+    return _print_checks(run_fluid_cases(args.cases), args.json)
+
+
+def _print_checks(checks, as_json: bool) -> int:
+    import json
+
+    if as_json:
         print(json.dumps([c.to_dict() for c in checks]))
     else:
         for c in checks:
@@ -136,6 +151,8 @@ def main(argv=None) -> int:
             return _bench_slot_settle(args)
         if args.command == "verify" and args.what == "dem":
             return _verify_dem(args)
+        if args.command == "verify" and args.what == "fluid":
+            return _verify_fluid(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -104,7 +104,7 @@ def test_unstable_dt_is_an_error():
 @pytest.mark.slow
 def test_tetrahedral_slot(tmp_path):
     """The same plane Poiseuille flow on ~4400 gmsh tetrahedra (about the cell count of the hexahedral
-    N = 10 slot of the same box, 4000 cells): measured Q error -5.2 % (hex: +2.0 %); asserted below 10 %."""
+    N = 10 slot of the same box, 4000 cells): measured Q error -5.1 % (hex: +2.0 %); asserted below 10 %."""
     gmsh = pytest.importorskip("gmsh")
     from transport.fluid import read_fv_mesh
 

@@ -127,7 +127,7 @@ def _cubic_law(k: int):
     def case() -> Check:
         apertures = (0.8e-3, 1.2e-3, 1.6e-3)
         ratio = cubic_law_ratios((apertures[k],))[0]
-        return Check(f"cubic_law_w{apertures[k] * 1e3:.1f}mm", ratio, 1.0, 0.03, note="cell 0.08 mm")
+        return Check(f"cubic_law_w{apertures[k] * 1e3:.1f}mm", float(ratio), 1.0, 0.03, note="cell 0.08 mm")
     return case
 
 
