@@ -56,24 +56,27 @@ def patch_kind(name: str) -> str:
     raise ValueError(f"patch name {name!r} must start with one of {_KINDS}")
 
 
+def _cross(a, b):
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
 def _face_geometry(nodes: np.ndarray, points: np.ndarray):
     """Area vectors (n, 3) [m²] and centroids (n, 3) [m] of faces ``nodes`` (n, 4); a triangle repeats its last node."""
-    p = points[nodes]  # (n, 4, 3)
-    centre = p.mean(axis=1)
-    # a repeated node shifts the fan centre but stays inside the triangle: the fan is still exact
-    centre = np.where((nodes[:, 3] == nodes[:, 2])[:, None], p[:, :3].mean(axis=1), centre)
-    area = np.zeros((len(nodes), 3))
-    weighted = np.zeros((len(nodes), 3))
-    weight = np.zeros(len(nodes))
-    for k in range(4):
-        a, b = p[:, k], p[:, (k + 1) % 4]
-        s = 0.5 * np.cross(a - centre, b - centre)
-        mag = np.sqrt(np.einsum("ij,ij->i", s, s))
-        area += s
-        weighted += mag[:, None] * (a + b + centre) / 3.0
-        weight += mag
-    centroid = weighted / np.where(weight > 0, weight, 1.0)[:, None]
+    from ._kernels import face_geometry
+
+    area = np.empty((len(nodes), 3))
+    centroid = np.empty((len(nodes), 3))
+    face_geometry(np.ascontiguousarray(nodes, dtype=np.int64), points, area, centroid)
     return area, centroid
+
+
+def _corner_jacobian(ctype: str, points: np.ndarray, conn: np.ndarray) -> np.ndarray:
+    """(n,) determinant of the three edges at node 0 (positive for a valid gmsh element)."""
+    a, b, c = {"tetra": (1, 2, 3), "pyramid": (1, 3, 4), "wedge": (1, 2, 3), "hexahedron": (1, 3, 4)}[ctype]
+    p0 = points[conn[:, 0]]
+    e1, e2, e3 = points[conn[:, a]] - p0, points[conn[:, b]] - p0, points[conn[:, c]] - p0
+    return np.einsum("ij,ij->i", _cross(e1, e2), e3)
 
 
 @dataclass(frozen=True)
@@ -342,23 +345,16 @@ class FVMesh:
         inc_cell = np.concatenate(inc_cell)
         inc_nodes = np.concatenate(inc_nodes)
         # geometry of every (cell, face) incidence in its own orientation
-        inc_area, inc_centre = _face_geometry(inc_nodes, points)
         x0 = np.zeros((n_cells, 3))
         start = 0
         for ctype, conn in blocks:
             x0[start:start + len(conn)] = points[conn].mean(axis=1)
+            jac = _corner_jacobian(ctype, points, conn)
+            bad = np.nonzero(~(jac > 0))[0]
+            if len(bad):
+                raise ValueError(f"{len(bad)} inverted or degenerate {ctype} cell(s) (corner Jacobian <= 0), first "
+                                 f"cell {int(start + bad[0])}; cells must have positive volume in gmsh node order")
             start += len(conn)
-        r = inc_centre - x0[inc_cell]
-        pyr = np.einsum("ij,ij->i", inc_area, r) / 3.0
-        volume = np.bincount(inc_cell, pyr, minlength=n_cells)
-        bad = np.nonzero(~(volume > 0))[0]
-        if len(bad):
-            raise ValueError(f"{len(bad)} inverted or degenerate cell(s) (volume <= 0), first cell {int(bad[0])} "
-                             f"with volume {volume[bad[0]]:.3e} m3; cells must have positive volume in gmsh node order")
-        centre = np.zeros((n_cells, 3))
-        pc = x0[inc_cell] + 0.75 * r
-        for k in range(3):
-            centre[:, k] = np.bincount(inc_cell, pyr * pc[:, k], minlength=n_cells) / volume
         # unique faces: sorted node keys, -1 padding for triangles
         key = np.sort(inc_nodes, axis=1)
         tri = inc_nodes[:, 3] == inc_nodes[:, 2]
@@ -411,7 +407,7 @@ class FVMesh:
         if np.any(face_patch < 0):
             miss = int((face_patch < 0).sum())
             raise ValueError(f"{miss} of {len(own_bnd)} boundary face(s) belong to no physical group / patch "
-                             f"(first at {inc_centre[own_bnd[face_patch < 0][0]].tolist()} m)")
+                             f"(first at {points[inc_nodes[own_bnd[face_patch < 0][0]]].mean(axis=0).tolist()} m)")
         porder = np.argsort(face_patch, kind="stable")
         own_bnd = own_bnd[porder]
         face_patch = face_patch[porder]
@@ -424,13 +420,31 @@ class FVMesh:
                                      f"{dict(zip(patch_names, counts.tolist()))}); name a physical group "
                                      f"{kind}* in the .msh")
         inc = np.concatenate([own_int, own_bnd])
+        # geometry of the unique faces in the owner's (outward) orientation; cells from signed sums
+        face_area, face_centre = _face_geometry(inc_nodes[inc], points)
+        owner = inc_cell[inc].astype(np.int64)
+        neighbour = inc_cell[nei_int].astype(np.int64)
+        ni = len(own_int)
+        r_own = face_centre - x0[owner]
+        r_nei = face_centre[:ni] - x0[neighbour]
+        pyr_own = np.einsum("ij,ij->i", face_area, r_own) / 3.0
+        pyr_nei = -np.einsum("ij,ij->i", face_area[:ni], r_nei) / 3.0
+        volume = np.bincount(owner, pyr_own, minlength=n_cells) + np.bincount(neighbour, pyr_nei, minlength=n_cells)
+        bad = np.nonzero(~(volume > 0))[0]
+        if len(bad):
+            raise ValueError(f"{len(bad)} inverted or degenerate cell(s) (volume <= 0), first cell {int(bad[0])} "
+                             f"with volume {volume[bad[0]]:.3e} m3; cells must have positive volume in gmsh node order")
+        centre = np.zeros((n_cells, 3))
+        for k in range(3):
+            centre[:, k] = (np.bincount(owner, pyr_own * (x0[owner, k] + 0.75 * r_own[:, k]), minlength=n_cells)
+                            + np.bincount(neighbour, pyr_nei * (x0[neighbour, k] + 0.75 * r_nei[:, k]),
+                                          minlength=n_cells)) / volume
         nodes = inc_nodes[inc].copy()
         tri = nodes[:, 3] == nodes[:, 2]
         nodes[tri, 3] = -1
         return cls(
-            points=points, cell_blocks=tuple(blocks),
-            owner=inc_cell[inc].astype(np.int64), neighbour=inc_cell[nei_int].astype(np.int64),
-            face_area=inc_area[inc], face_centre=inc_centre[inc], face_nodes=nodes,
+            points=points, cell_blocks=tuple(blocks), owner=owner, neighbour=neighbour,
+            face_area=face_area, face_centre=face_centre, face_nodes=nodes,
             cell_volume=volume, cell_centre=centre, patch_names=patch_names, patch_start=patch_start,
         )
 

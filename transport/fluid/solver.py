@@ -88,7 +88,10 @@ class FluidSolver:
         Non-orthogonal correctors per pressure solve (default: 0 if the mesh's largest
         non-orthogonality is below 5 degrees, else 1).
     pressure_tol : float
-        Relative residual of the CG pressure solves (default 1e-10).
+        Relative residual of the final CG pressure solve of a step (default 1e-10): the
+        continuity residual of the step's fluxes.
+    pressure_tol_first : float
+        Relative residual of the earlier PISO correctors' solves (default 1e-4).
     amg_rebuild_every : int
         Rebuild the AMG hierarchy every this many steps (it is a preconditioner, so
         an old one only costs iterations, never accuracy).
@@ -108,6 +111,7 @@ class FluidSolver:
     def __init__(self, mesh: FVMesh, rho: float, mu: float, *, inlet_velocity=None, inlet_flow_rate=None,
                  inlet_pressure=None, outlet_pressure=None, wall_velocity=None, convection: str = "linear_upwind",
                  n_correctors: int = 2, n_nonorth: int | None = None, pressure_tol: float = 1e-10,
+                 pressure_tol_first: float = 1e-4,
                  amg_rebuild_every: int = 50, max_courant: float = 5.0):
         if not isinstance(mesh, FVMesh):
             raise TypeError(f"mesh must be an FVMesh, got {type(mesh).__name__}")
@@ -131,6 +135,7 @@ class FluidSolver:
             raise ValueError(f"n_nonorth = {n_nonorth!r} must be an integer >= 0")
         self.n_nonorth = int(n_nonorth)
         self.pressure_tol = _positive("pressure_tol", pressure_tol)
+        self.pressure_tol_first = _positive("pressure_tol_first", pressure_tol_first)
         self.amg_rebuild_every = int(amg_rebuild_every)
         self.max_courant = _positive("max_courant", max_courant)
         n = mesh.n_cells
@@ -320,12 +325,15 @@ class FluidSolver:
 
         rebuild = self._amg is None or (self.n_steps - self._amg_built_at) >= self.amg_rebuild_every
         if rebuild:
-            self._amg = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
+            # forward Gauss-Seidel before, backward after: a symmetric V-cycle (valid for CG) at one sweep each
+            self._amg = pyamg.smoothed_aggregation_solver(
+                A, symmetry="symmetric", max_coarse=500,
+                presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
             self._amg_built_at = self.n_steps
         return self._amg.aspreconditioner(cycle="V")
 
     def _correct(self, diag, upper, lower, b, *, dt=None, relax=1.0, U_prev=None, flux_prev=None, simplec=False,
-                 p_relax=1.0):
+                 p_relax=1.0, rtol=None):
         """One pressure correction: Rhie–Chow fluxes, pressure equation, conservative fluxes, velocity update."""
         m = self.mesh
         ni = m.n_internal_faces
@@ -380,9 +388,10 @@ class FluidSolver:
             def cb(_x):
                 count[0] += 1
 
-            p, info = spla.cg(A, rhs, x0=p, rtol=self.pressure_tol, atol=0.0, M=M, maxiter=1000, callback=cb)
+            tol = self.pressure_tol if rtol is None else rtol
+            p, info = spla.cg(A, rhs, x0=p, rtol=tol, atol=0.0, M=M, maxiter=1000, callback=cb)
             if info != 0:
-                raise FloatingPointError(f"pressure CG did not converge to {self.pressure_tol:g} (info {info})")
+                raise FloatingPointError(f"pressure CG did not converge to {tol:g} (info {info})")
             iters.append(count[0])
         flux = self.mass_flux.copy()
         flux[:ni] = mstar_int - (cp * (p[self.nei] - p[self.own_i]) + corr)
@@ -492,8 +501,10 @@ class FluidSolver:
             gp = self.pressure_gradient()
             self.U = self._solve_momentum(A, b - (self.alpha * self.mesh.cell_volume)[:, None] * gp, self.U)
         iters = []
-        for _ in range(self.n_correctors):
-            it, _ = self._correct(diag, upper, lower, b, dt=dt)
+        for k in range(self.n_correctors):
+            final = k == self.n_correctors - 1
+            it, _ = self._correct(diag, upper, lower, b, dt=dt,
+                                  rtol=None if final else max(self.pressure_tol, self.pressure_tol_first))
             iters += it
         if not (np.all(np.isfinite(self.U)) and np.all(np.isfinite(self.p))):
             raise FloatingPointError(f"the flow diverged at t = {self.time + dt:g} s (dt = {dt:g} s): non-finite U or p")
