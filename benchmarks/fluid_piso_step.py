@@ -1,6 +1,9 @@
 """One PISO step (momentum predictor + two pressure correctors) on a ~50k-cell hexahedral slot.
 
-    python benchmarks/fluid_piso_step.py [--cells-across 10] [--steps 10] [--pressure-tol 1e-10]
+    OMP_NUM_THREADS=1 python benchmarks/fluid_piso_step.py [--cells-across 10] [--steps 10] [--pressure-tol 1e-10]
+
+(Single-threaded BLAS: on the shared 2-core machine threaded BLAS calls inside the Krylov solvers
+ran up to 20x slower under load.)
 
 Prints the median wall time of a step and of its parts (momentum assembly, momentum solve,
 pressure corrections, AMG hierarchy build), the CG iterations, and the FV-mesh build time for
@@ -49,34 +52,47 @@ def main(argv=None):
     dt = 0.5 * h / 0.3
     s.step(dt)  # warm-up: the AMG hierarchy is built here
     times = {}
-    for name in ("_assemble_momentum", "_solve_momentum", "_correct"):
+    for name in ("_assemble_momentum", "_solve_momentum", "_correct"):  # wall times
         _timed(s, name, times)
-    steps, iters = [], []
+    steps, cpu, iters = [], [], []
     for _ in range(args.steps):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         info = s.step(dt)
         steps.append(time.perf_counter() - t)
+        cpu.append(time.process_time() - c)
         iters.append(info.pressure_iterations)
     med = statistics.median
-    print(f"PISO step: median {med(steps) * 1e3:.1f} ms (min {min(steps) * 1e3:.1f}, max {max(steps) * 1e3:.1f}) "
-          f"over {args.steps} steps; Courant {info.courant:.2f}; continuity {info.continuity:.2e}")
+    print(f"PISO step: median wall {med(steps) * 1e3:.1f} ms (min {min(steps) * 1e3:.1f}, max {max(steps) * 1e3:.1f}), "
+          f"median CPU {med(cpu) * 1e3:.1f} ms (min {min(cpu) * 1e3:.1f}) over {args.steps} steps; "
+          f"Courant {info.courant:.2f}; continuity {info.continuity:.2e}")
     print(f"  momentum assembly {med(times['_assemble_momentum']) * 1e3:.1f} ms, momentum solve (3 components) "
           f"{med(times['_solve_momentum']) * 1e3:.1f} ms, pressure corrector {med(times['_correct']) * 1e3:.1f} ms "
           f"each (x{s.n_correctors}); CG iterations per solve {iters[-1]}")
     # AMG: build vs one solve on the step's pressure matrix (captured from the last corrector)
     A = s._amg.levels[0].A
     b = A @ np.random.default_rng(0).standard_normal(A.shape[0])
-    builds, solves = [], []
-    for _ in range(5):
-        t = time.perf_counter()
-        ml = pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500)
-        builds.append(time.perf_counter() - t)
-        t = time.perf_counter()
-        import scipy.sparse.linalg as spla
+    import scipy.sparse.linalg as spla
 
-        spla.cg(A, b, rtol=1e-6, M=ml.aspreconditioner(cycle="V"))
-        solves.append(time.perf_counter() - t)
-    print(f"AMG ({A.shape[0]} unknowns): build {med(builds) * 1e3:.1f} ms, CG solve to 1e-6 {med(solves) * 1e3:.1f} ms")
+    builds, solves, its = {}, {}, {}
+    fb, bb = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"})
+    kinds = {
+        "classical (used)": lambda: pyamg.ruge_stuben_solver(A, max_coarse=500, presmoother=fb, postsmoother=bb),
+        "smoothed aggregation": lambda: pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500,
+                                                                          presmoother=fb, postsmoother=bb),
+    }
+    for kind, make in kinds.items():
+        for _ in range(5):
+            t = time.process_time()
+            ml = make()
+            builds.setdefault(kind, []).append(time.process_time() - t)
+            count = [0]
+            t = time.process_time()
+            spla.cg(A, b, rtol=1e-6, M=ml.aspreconditioner(cycle="V"), callback=lambda x: count.__setitem__(0, count[0] + 1))
+            solves.setdefault(kind, []).append(time.process_time() - t)
+            its[kind] = count[0]
+    for kind in kinds:
+        print(f"AMG {kind} ({A.shape[0]} unknowns, CPU time): build {med(builds[kind]) * 1e3:.1f} ms, "
+              f"CG from zero to 1e-6 {med(solves[kind]) * 1e3:.1f} ms ({its[kind]} iterations)")
     for cells_along in (200, 2000):
         t = time.perf_counter()
         big = slot_mesh(cells_along * h, w, n, n_along=cells_along, height=50 * h, n_height=50)

@@ -23,7 +23,7 @@ correction (explicit); cell gradients by least squares; Rhie–Chow face fluxes
 time-step (ddt) and under-relaxation corrections that keep the converged
 steady solution independent of ``dt`` and of the relaxation factor. The
 pressure equation is SPD; it is solved by conjugate gradients preconditioned
-with a smoothed-aggregation AMG hierarchy (pyamg) built once and rebuilt on a
+with a classical (Ruge–Stüben) AMG hierarchy (pyamg) built once and rebuilt on a
 fixed step schedule (``amg_rebuild_every``), so a resumed run repeats it.
 """
 
@@ -92,6 +92,9 @@ class FluidSolver:
         continuity residual of the step's fluxes.
     pressure_tol_first : float
         Relative residual of the earlier PISO correctors' solves (default 1e-4).
+    continuity_tol : float
+        The final pressure solve also stops once its residual guarantees a relative continuity
+        residual (L1 over cells / inflow through velocity inlets) below this (default 1e-10).
     amg_rebuild_every : int
         Rebuild the AMG hierarchy every this many steps (it is a preconditioner, so
         an old one only costs iterations, never accuracy).
@@ -103,6 +106,7 @@ class FluidSolver:
     U : (n_cells, 3) float64 [m/s]
     p : (n_cells,) float64 [Pa]
     alpha : (n_cells,) float64 [-]
+        Set it with :meth:`set_void_fraction` (face values are cached per array).
     mass_flux : (n_faces,) float64 [kg/s]
         ``rho alpha_f U_f . S_f`` out of the owner.
     time : float [s]
@@ -111,7 +115,7 @@ class FluidSolver:
     def __init__(self, mesh: FVMesh, rho: float, mu: float, *, inlet_velocity=None, inlet_flow_rate=None,
                  inlet_pressure=None, outlet_pressure=None, wall_velocity=None, convection: str = "linear_upwind",
                  n_correctors: int = 2, n_nonorth: int | None = None, pressure_tol: float = 1e-10,
-                 pressure_tol_first: float = 1e-4,
+                 pressure_tol_first: float = 1e-4, continuity_tol: float = 1e-10,
                  amg_rebuild_every: int = 50, max_courant: float = 5.0):
         if not isinstance(mesh, FVMesh):
             raise TypeError(f"mesh must be an FVMesh, got {type(mesh).__name__}")
@@ -136,6 +140,7 @@ class FluidSolver:
         self.n_nonorth = int(n_nonorth)
         self.pressure_tol = _positive("pressure_tol", pressure_tol)
         self.pressure_tol_first = _positive("pressure_tol_first", pressure_tol_first)
+        self.continuity_tol = _positive("continuity_tol", continuity_tol)
         self.amg_rebuild_every = int(amg_rebuild_every)
         self.max_courant = _positive("max_courant", max_courant)
         n = mesh.n_cells
@@ -249,7 +254,11 @@ class FluidSolver:
 
     # ------------------------------------------------------------------ momentum
     def _alpha_faces(self):
+        cached = getattr(self, "_alpha_cache", None)
+        if cached is not None and cached[0] is self.alpha:
+            return cached[1], cached[2]
         a_int = interpolate(self.mesh, self.alpha)
+        self._alpha_cache = (self.alpha, a_int, self.alpha[self.own_b])
         return a_int, self.alpha[self.own_b]
 
     def _assemble_momentum(self, dt: float | None):
@@ -325,9 +334,11 @@ class FluidSolver:
 
         rebuild = self._amg is None or (self.n_steps - self._amg_built_at) >= self.amg_rebuild_every
         if rebuild:
-            # forward Gauss-Seidel before, backward after: a symmetric V-cycle (valid for CG) at one sweep each
-            self._amg = pyamg.smoothed_aggregation_solver(
-                A, symmetry="symmetric", max_coarse=500,
+            # classical (Ruge–Stüben) AMG; forward Gauss–Seidel before, backward after: a symmetric
+            # V-cycle (valid for CG) at one sweep each. On the 50k-cell benchmark it solved to 1e-10 in
+            # 58 ms against 104-123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
+            self._amg = pyamg.ruge_stuben_solver(
+                A, max_coarse=500,
                 presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
             self._amg_built_at = self.n_steps
         return self._amg.aspreconditioner(cycle="V")
@@ -351,10 +362,14 @@ class FluidSolver:
         S = m.face_area[:ni]
         phi_star = np.einsum("fc,fc->f", interpolate(m, HbyA), S)
         if dt is not None:  # ddt correction: old face fluxes in place of interpolated old velocities
-            c = interpolate(m, rho * self.alpha_old * V / (dt * diag))
-            a_old = interpolate(m, self.alpha_old)
-            phi_old = self._flux_old[:ni] / (rho * a_old)
-            phi_star += c * (phi_old - np.einsum("fc,fc->f", interpolate(m, self._U_old), S))
+            key = (self.n_steps, dt)
+            if getattr(self, "_ddt_key", None) != key:  # the same for every corrector of a step
+                c = interpolate(m, rho * self.alpha_old * V / (dt * diag))
+                a_old = interpolate(m, self.alpha_old)
+                phi_old = self._flux_old[:ni] / (rho * a_old)
+                self._ddt_corr = c * (phi_old - np.einsum("fc,fc->f", interpolate(m, self._U_old), S))
+                self._ddt_key = key
+            phi_star += self._ddt_corr
         if relax < 1.0 and U_prev is not None:  # relaxation correction (Majumdar 1988)
             phi_prev = flux_prev[:ni] / (rho * a_int)
             phi_star += (1.0 - relax) * (phi_prev - np.einsum("fc,fc->f", interpolate(m, U_prev), S))
@@ -389,7 +404,11 @@ class FluidSolver:
                 count[0] += 1
 
             tol = self.pressure_tol if rtol is None else rtol
-            p, info = spla.cg(A, rhs, x0=p, rtol=tol, atol=0.0, M=M, maxiter=1000, callback=cb)
+            # the final solve may also stop once the continuity bound holds: sum |r| <= sqrt(n) |r|_2,
+            # so |r|_2 <= continuity_tol * inflow / sqrt(n) guarantees the relative L1 continuity residual
+            inflow = float(-np.minimum(mstar_b, 0.0).sum())
+            atol = self.continuity_tol * inflow / np.sqrt(m.n_cells) if rtol is None else 0.0
+            p, info = spla.cg(A, rhs, x0=p, rtol=tol, atol=atol, M=M, maxiter=1000, callback=cb)
             if info != 0:
                 raise FloatingPointError(f"pressure CG did not converge to {tol:g} (info {info})")
             iters.append(count[0])
