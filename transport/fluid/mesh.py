@@ -230,6 +230,17 @@ class FVMesh:
         return np.where(tot > 0, dn / np.where(tot > 0, tot, 1.0), 0.5)
 
     @cached_property
+    def interpolation_matrix(self):
+        """(n_internal_faces, n_cells) sparse: ``phi_f = w phi_P + (1 - w) phi_N`` (see :attr:`weight`)."""
+        import scipy.sparse as sp
+
+        ni = self.n_internal_faces
+        f = np.arange(ni)
+        return sp.csr_matrix((np.concatenate([self.weight, 1.0 - self.weight]),
+                              (np.concatenate([f, f]), np.concatenate([self.owner[:ni], self.neighbour]))),
+                             shape=(ni, self.n_cells))
+
+    @cached_property
     def nonorthogonality(self) -> np.ndarray:
         """(n_faces,) angle between ``S_f`` and :attr:`delta` [deg]."""
         d = self.delta

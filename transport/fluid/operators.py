@@ -68,11 +68,10 @@ class LeastSquaresGradient:
 
 def interpolate(mesh: FVMesh, phi: np.ndarray) -> np.ndarray:
     """Linear interpolation of a cell field to the internal faces: ``w phi_P + (1 - w) phi_N``."""
-    ni = mesh.n_internal_faces
-    w = mesh.weight
-    if phi.ndim > 1:
-        w = w.reshape((-1,) + (1,) * (phi.ndim - 1))
-    return w * phi[mesh.owner[:ni]] + (1.0 - w) * phi[mesh.neighbour]
+    if phi.ndim <= 2:
+        return mesh.interpolation_matrix @ phi
+    shape = phi.shape
+    return (mesh.interpolation_matrix @ phi.reshape(shape[0], -1)).reshape((-1,) + shape[1:])
 
 
 class FacePattern:

@@ -95,6 +95,9 @@ class FluidSolver:
     continuity_tol : float
         The final pressure solve also stops once its residual guarantees a relative continuity
         residual (L1 over cells / inflow through velocity inlets) below this (default 1e-10).
+    momentum_tol : float
+        Relative residual of the iterative momentum solves (BiCGSTAB, Jacobi-preconditioned, used
+        above 20 000 cells; smaller meshes are solved directly) (default 1e-6).
     amg_rebuild_every : int
         Rebuild the AMG hierarchy every this many steps (it is a preconditioner, so
         an old one only costs iterations, never accuracy).
@@ -115,7 +118,7 @@ class FluidSolver:
     def __init__(self, mesh: FVMesh, rho: float, mu: float, *, inlet_velocity=None, inlet_flow_rate=None,
                  inlet_pressure=None, outlet_pressure=None, wall_velocity=None, convection: str = "linear_upwind",
                  n_correctors: int = 2, n_nonorth: int | None = None, pressure_tol: float = 1e-10,
-                 pressure_tol_first: float = 1e-4, continuity_tol: float = 1e-10,
+                 pressure_tol_first: float = 1e-4, continuity_tol: float = 1e-10, momentum_tol: float = 1e-6,
                  amg_rebuild_every: int = 50, max_courant: float = 5.0):
         if not isinstance(mesh, FVMesh):
             raise TypeError(f"mesh must be an FVMesh, got {type(mesh).__name__}")
@@ -141,6 +144,7 @@ class FluidSolver:
         self.pressure_tol = _positive("pressure_tol", pressure_tol)
         self.pressure_tol_first = _positive("pressure_tol_first", pressure_tol_first)
         self.continuity_tol = _positive("continuity_tol", continuity_tol)
+        self.momentum_tol = _positive("momentum_tol", momentum_tol)
         self.amg_rebuild_every = int(amg_rebuild_every)
         self.max_courant = _positive("max_courant", max_courant)
         n = mesh.n_cells
@@ -310,12 +314,8 @@ class FluidSolver:
         return diag, upper, lower, b
 
     def _offdiag_times(self, upper, lower, U):
-        n = self.mesh.n_cells
-        out = np.empty_like(U)
-        for k in range(U.shape[1]):
-            out[:, k] = np.bincount(self.own_i, upper * U[self.nei, k], minlength=n) + np.bincount(
-                self.nei, lower * U[self.own_i, k], minlength=n)
-        return out
+        """``sum_N a_PN U_N`` per cell: the off-diagonal part of the matrix times ``U`` (n, k)."""
+        return self.pattern.matrix(np.zeros(self.mesh.n_cells), upper, lower) @ U
 
     def _solve_momentum(self, A, rhs, U0):
         if self.mesh.n_cells <= 20000:
@@ -325,7 +325,9 @@ class FluidSolver:
         M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
         out = np.empty_like(U0)
         for k in range(3):
-            out[:, k], info = spla.bicgstab(A, rhs[:, k], x0=U0[:, k], rtol=1e-8, M=M, maxiter=500)
+            out[:, k], info = spla.bicgstab(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=500)
+            if info < 0:
+                raise FloatingPointError(f"momentum BiCGSTAB broke down (info {info}) for component {k}")
         return out
 
     # ------------------------------------------------------------------ pressure
