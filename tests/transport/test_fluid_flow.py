@@ -138,3 +138,36 @@ def test_tetrahedral_slot(tmp_path):
     err = s.flow_rates()["outlet_main"] / cubic_law(w, 1.0, H, L, 1e-3) - 1
     print(f"tetrahedra {m.n_cells}: Q error {err:+.4f}")
     assert abs(err) < 0.10
+
+
+def _duct_flow_rate(w, H, dp, L, mu):
+    """Laminar flow rate of a w x H rectangular duct (w <= H), the exact series (White 2006,
+    *Viscous Fluid Flow*, eq. 3-48): Q = w^3 H dp/(12 mu L) [1 - 192 w/(pi^5 H) sum_odd tanh(n pi H/2w)/n^5]."""
+    n = np.arange(1, 400, 2)
+    return cubic_law(w, dp, H, L, mu) * (1 - 192 * w / (np.pi**5 * H) * np.sum(np.tanh(n * np.pi * H / (2 * w)) / n**5))
+
+
+def test_prism_duct_from_roughfrac_msh_converges(tmp_path):
+    """roughfrac's layered prism mesh of a smooth 10 x 4 x 1 mm slot (walls at the z ends too: a duct),
+    read from its .msh and solved with SIMPLEC, against the exact duct series. Halving the cells in
+    every direction (1 mm / 4 layers -> 0.5 mm / 8 layers) cut the error from +21.2 % to +6.0 %:
+    observed order 1.82 on these coarse prisms (asserted: 2 +- 0.3; the hex study's 2 +- 0.2 is
+    the asymptotic case)."""
+    from roughfrac.layered import layered_segment_mesh, write_layered_msh
+    from roughfrac.walls import planar_walls
+
+    from transport.fluid import read_fv_mesh
+
+    L, H, w, mu = 0.01, 0.004, 0.001, 1e-3
+    errors = []
+    for spacing, layers in ((1e-3, 4), (0.5e-3, 8)):
+        path = tmp_path / f"duct{layers}.msh"
+        write_layered_msh(layered_segment_mesh(planar_walls(L, H, w, spacing), layers), path)
+        m = read_fv_mesh(path)
+        assert m.cell_type_counts() == {"wedge": m.n_cells}
+        s = FluidSolver(m, 1000.0, mu, inlet_pressure=1.0)
+        r = s.solve_steady(tol=1e-9, max_iterations=2000)
+        assert r.converged and r.continuity < 1e-8
+        errors.append(s.flow_rates()["outlet_main"] / _duct_flow_rate(w, H, 1.0, L, mu) - 1)
+    order = np.log2(errors[0] / errors[1])
+    assert abs(order - 2.0) <= 0.3

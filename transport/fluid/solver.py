@@ -326,8 +326,10 @@ class FluidSolver:
         out = np.empty_like(U0)
         for k in range(3):
             out[:, k], info = spla.bicgstab(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=500)
+            if info < 0:  # breakdown (e.g. a component already at its solution): GMRES instead
+                out[:, k], info = spla.gmres(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=50)
             if info < 0:
-                raise FloatingPointError(f"momentum BiCGSTAB broke down (info {info}) for component {k}")
+                raise FloatingPointError(f"momentum solve broke down (info {info}) for component {k}")
         return out
 
     # ------------------------------------------------------------------ pressure
@@ -450,7 +452,7 @@ class FluidSolver:
         relative); ``"simplec"`` iterates SIMPLEC (converged when the normalised
         momentum residual, see :meth:`momentum_residual`, drops below ``tol``);
         ``"auto"`` is coupled on orthogonal meshes (largest non-orthogonality
-        below 5 degrees) up to 10^5 cells, SIMPLEC otherwise (the coupled path lags the
+        below 5 degrees) up to 20 000 cells, SIMPLEC otherwise (the coupled path lags the
         non-orthogonal diffusion correction, which converges slowly on tetrahedra).
         """
         if method not in ("auto", "coupled", "simplec"):
@@ -460,7 +462,7 @@ class FluidSolver:
         self.alpha_old = self.alpha.copy()
         ni = self.mesh.n_internal_faces
         orthogonal = ni == 0 or float(self.mesh.nonorthogonality[:ni].max()) < 5.0
-        if method == "coupled" or (method == "auto" and orthogonal and self.mesh.n_cells <= 100000):
+        if method == "coupled" or (method == "auto" and orthogonal and self.mesh.n_cells <= 20000):
             from .coupled import solve_coupled
 
             it, change = solve_coupled(self, max_iterations=min(max_iterations, 50), tol=tol)
