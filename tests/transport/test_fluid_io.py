@@ -85,3 +85,27 @@ def test_cli_verify_fluid_json(capsys):
     assert rows[0]["case"] == "cubic_law_w1.6mm" and rows[0]["ok"] is True
     assert set(rows[0]) >= {"case", "measured", "expected", "tolerance", "ok"}
     assert main(["verify", "fluid", "no_such_case"]) == 2
+
+
+def test_resumed_run_is_bit_identical(tmp_path):
+    """Checkpoint after 3 PISO steps (AMG rebuilt every 2), write it as .npz, resume in a new solver:
+    steps 4-6 give bit-identical fields, because the checkpoint carries the matrix the hierarchy was
+    built from and the rebuild schedule."""
+    m = slot_mesh(1e-2, 1e-3, 4, n_along=40, height=1e-3, n_height=4, side="wall")  # 640 cells: 2 AMG levels
+
+    def make():
+        return FluidSolver(m, 1000.0, 1e-3, inlet_velocity=0.05, amg_rebuild_every=2)
+
+    a = make()
+    for _ in range(3):
+        a.step(1e-3)
+    np.savez(tmp_path / "ck.npz", **a.state())
+    for _ in range(3):
+        a.step(1e-3)
+    b = make()
+    with np.load(tmp_path / "ck.npz") as data:
+        b.restore({k: data[k] for k in data.files})
+    for _ in range(3):
+        b.step(1e-3)
+    assert np.array_equal(a.U, b.U) and np.array_equal(a.p, b.p) and np.array_equal(a.mass_flux, b.mass_flux)
+    assert a.time == b.time and a.n_steps == b.n_steps == 6

@@ -338,6 +338,7 @@ class FluidSolver:
 
         rebuild = self._amg is None or (self.n_steps - self._amg_built_at) >= self.amg_rebuild_every
         if rebuild:
+            self._amg_matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
             # classical (Ruge–Stüben) AMG; forward Gauss–Seidel before, backward after: a symmetric
             # V-cycle (valid for CG) at one sweep each. On the 50k-cell benchmark it solved to 1e-10 in
             # 58 ms against 104-123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
@@ -423,6 +424,47 @@ class FluidSolver:
         self.p = self.p + p_relax * (p - self.p) if p_relax < 1.0 else p
         self.U = HbyA - D[:, None] * self.pressure_gradient()
         return iters, div
+
+    def state(self) -> dict:
+        """Everything a resumed run needs to repeat this one bit for bit (plain arrays and numbers).
+
+        Includes the pressure matrix the current AMG hierarchy was built from, so that
+        :meth:`restore` rebuilds the very same preconditioner and the rebuild schedule
+        (``amg_built_at``) carries on unchanged.
+        """
+        out = {name: np.array(getattr(self, name)) for name in
+               ("U", "p", "alpha", "alpha_old", "mass_flux", "source_explicit", "source_implicit")}
+        out.update(time=float(self.time), n_steps=int(self.n_steps), amg_built_at=int(self._amg_built_at))
+        if self._amg is not None:
+            out["amg_data"], out["amg_indices"], out["amg_indptr"] = (a.copy() for a in self._amg_matrix)
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Load a :meth:`state` dict (e.g. read back from an ``.npz`` checkpoint) into this solver (same mesh)."""
+        import pyamg
+
+        n = self.mesh.n_cells
+        for name, shape in (("U", (n, 3)), ("p", (n,)), ("alpha", (n,)), ("alpha_old", (n,)),
+                            ("mass_flux", (self.mesh.n_faces,)), ("source_explicit", (n, 3)),
+                            ("source_implicit", (n,))):
+            a = np.array(state[name], dtype=np.float64)
+            if a.shape != shape:
+                raise ValueError(f"state[{name!r}] has shape {a.shape}, this mesh needs {shape}")
+            setattr(self, name, a)
+        self.time = float(state["time"])
+        self.n_steps = int(state["n_steps"])
+        self._amg_built_at = int(state["amg_built_at"])
+        self._amg = None
+        if "amg_data" in state:
+            import scipy.sparse as sp
+
+            A = sp.csr_matrix((np.asarray(state["amg_data"]), np.asarray(state["amg_indices"]),
+                               np.asarray(state["amg_indptr"])), shape=(n, n))
+            self._amg_matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
+            self._amg = pyamg.ruge_stuben_solver(
+                A, max_coarse=500,
+                presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
+        self._ddt_key = None
 
     def continuity_residual(self, dt: float | None = None) -> float:
         """``sum_cells |sum_f m_f + rho V d(alpha)/dt| / (sum of boundary inflow)`` of the current fluxes [-]."""
