@@ -36,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from .boundary import PRESSURE, SYMMETRY, VELOCITY, WALL, BoundaryConditions
 from .mesh import FVMesh
+from .krylov import cg
 from .operators import FacePattern, LeastSquaresGradient, interpolate
 
 __all__ = ["FluidSolver", "StepInfo", "SteadyResult"]
@@ -321,15 +322,17 @@ class FluidSolver:
         if self.mesh.n_cells <= 20000:
             lu = spla.splu(A.tocsc())
             return lu.solve(rhs)
+        from .krylov import bicgstab
+
         Dinv = 1.0 / A.diagonal()
-        M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
         out = np.empty_like(U0)
         for k in range(3):
-            out[:, k], info = spla.bicgstab(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=500)
-            if info < 0:  # breakdown (e.g. a component already at its solution): GMRES instead
+            out[:, k], its = bicgstab(A, rhs[:, k], U0[:, k], Dinv, rtol=self.momentum_tol)
+            if its < 0:  # breakdown or no convergence: GMRES instead
+                M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
                 out[:, k], info = spla.gmres(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=50)
-            if info < 0:
-                raise FloatingPointError(f"momentum solve broke down (info {info}) for component {k}")
+                if info != 0:
+                    raise FloatingPointError(f"momentum solve failed (GMRES info {info}) for component {k}")
         return out
 
     # ------------------------------------------------------------------ pressure
@@ -343,10 +346,22 @@ class FluidSolver:
             # V-cycle (valid for CG) at one sweep each. On the 50k-cell benchmark it solved to 1e-10 in
             # 58 ms against 104-123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
             self._amg = pyamg.ruge_stuben_solver(
-                A, max_coarse=500,
+                A, max_coarse=500, coarse_solver="splu",
                 presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
             self._amg_built_at = self.n_steps
-        return self._amg.aspreconditioner(cycle="V")
+        return self._vcycle
+
+    def _vcycle(self, b: np.ndarray, level: int = 0) -> np.ndarray:
+        """One AMG V-cycle from a zero guess (pyamg's cycle, without its residual norms)."""
+        levels = self._amg.levels
+        if level == len(levels) - 1:
+            return self._amg.coarse_solver(levels[level].A, b)
+        lv = levels[level]
+        x = np.zeros_like(b)
+        lv.presmoother(lv.A, x, b)
+        x += lv.P @ self._vcycle(lv.R @ (b - lv.A @ x), level + 1)
+        lv.postsmoother(lv.A, x, b)
+        return x
 
     def _correct(self, diag, upper, lower, b, *, dt=None, relax=1.0, U_prev=None, flux_prev=None, simplec=False,
                  p_relax=1.0, rtol=None):
@@ -403,20 +418,13 @@ class FluidSolver:
             if nonorth:
                 corr = gam_int * np.einsum("fd,fd->f", interpolate(m, self.pressure_gradient(p)), self.k_int)
             rhs = rhs0 + self._sum_int(corr)
-            count = [0]
-
-            def cb(_x):
-                count[0] += 1
-
             tol = self.pressure_tol if rtol is None else rtol
             # the final solve may also stop once the continuity bound holds: sum |r| <= sqrt(n) |r|_2,
             # so |r|_2 <= continuity_tol * inflow / sqrt(n) guarantees the relative L1 continuity residual
             inflow = float(-np.minimum(mstar_b, 0.0).sum())
             atol = self.continuity_tol * inflow / np.sqrt(m.n_cells) if rtol is None else 0.0
-            p, info = spla.cg(A, rhs, x0=p, rtol=tol, atol=atol, M=M, maxiter=1000, callback=cb)
-            if info != 0:
-                raise FloatingPointError(f"pressure CG did not converge to {tol:g} (info {info})")
-            iters.append(count[0])
+            p, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=1000)
+            iters.append(its)
         flux = self.mass_flux.copy()
         flux[:ni] = mstar_int - (cp * (p[self.nei] - p[self.own_i]) + corr)
         flux[ni:] = mstar_b - gam_b * (self.bc.pressure - p[self.own_b])
@@ -462,7 +470,7 @@ class FluidSolver:
                                np.asarray(state["amg_indptr"])), shape=(n, n))
             self._amg_matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
             self._amg = pyamg.ruge_stuben_solver(
-                A, max_coarse=500,
+                A, max_coarse=500, coarse_solver="splu",
                 presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
         self._ddt_key = None
 
