@@ -69,7 +69,7 @@ def main(argv=None):
           f"{med(times['_solve_momentum']) * 1e3:.1f} ms, pressure corrector {med(times['_correct']) * 1e3:.1f} ms "
           f"each (x{s.n_correctors}); CG iterations per solve {iters[-1]}")
     # AMG: build vs one solve on the step's pressure matrix (captured from the last corrector)
-    A = s._amg.levels[0].A
+    A = s.amg.ml.levels[0].A
     b = A @ np.random.default_rng(0).standard_normal(A.shape[0])
     import scipy.sparse.linalg as spla
 

@@ -121,3 +121,13 @@ def test_read_roughfrac_layered_msh(tmp_path):
     q = m.quality()
     assert q.patches["inlet"][2] == pytest.approx(0.004 * 0.001, rel=1e-9)  # height x aperture
     assert q.closed < 1e-12
+
+
+def test_small_cells_warn_with_counts():
+    """Cells of (0.25 mm)^3 = 1.56e-11 m3 against a 0.6 mm grain (1.13e-10 m3): all 40 are smaller."""
+    m = slot_mesh(10e-3, 1e-3, 4, n_along=10)
+    with pytest.warns(UserWarning, match="40 of 40 cells"):
+        assert m.warn_small_cells(np.pi / 6 * 0.6e-3**3) == 40
+    assert m.warn_small_cells(1e-12) == 0
+    with pytest.raises(ValueError, match="particle_volume"):
+        m.warn_small_cells(-1.0)

@@ -266,6 +266,24 @@ class FVMesh:
         np.cumsum(np.bincount(cells, minlength=self.n_cells), out=start[1:])
         return start, faces[order], sign[order]
 
+    def warn_small_cells(self, particle_volume: float) -> int:
+        """Count the cells smaller than one particle ``particle_volume`` [m³]; warn (UserWarning) if any.
+
+        Unresolved coupling spreads a grain's volume and force over several cells (a smoothing
+        kernel), so small cells are allowed, but their count is worth knowing.
+        """
+        v = float(particle_volume)
+        if not np.isfinite(v) or v <= 0:
+            raise ValueError(f"particle_volume = {particle_volume!r} must be a finite number > 0")
+        n_small = int(np.count_nonzero(self.cell_volume < v))
+        if n_small:
+            import warnings
+
+            warnings.warn(f"{n_small} of {self.n_cells} cells are smaller than a particle ({v:.3g} m3; smallest "
+                          f"cell {self.cell_volume.min():.3g} m3): the coupling must spread particles over "
+                          "several cells", UserWarning, stacklevel=2)
+        return n_small
+
     def cell_type_counts(self) -> dict:
         return {t: int(len(c)) for t, c in self.cell_blocks}
 

@@ -36,6 +36,7 @@ import scipy.sparse.linalg as spla
 
 from .boundary import PRESSURE, SYMMETRY, VELOCITY, WALL, BoundaryConditions
 from .mesh import FVMesh
+from .amg import ScheduledAMG
 from .krylov import cg
 from .operators import FacePattern, LeastSquaresGradient, interpolate
 
@@ -158,8 +159,7 @@ class FluidSolver:
         self.source_implicit = np.zeros(n)
         self.time = 0.0
         self.n_steps = 0
-        self._amg = None
-        self._amg_built_at = -1
+        self.amg = ScheduledAMG(self.amg_rebuild_every)
         self.last_continuity = 0.0
         self._geometry()
         # boundary inflow through velocity inlets
@@ -336,33 +336,6 @@ class FluidSolver:
         return out
 
     # ------------------------------------------------------------------ pressure
-    def _pressure_matrix_solver(self, A):
-        import pyamg
-
-        rebuild = self._amg is None or (self.n_steps - self._amg_built_at) >= self.amg_rebuild_every
-        if rebuild:
-            self._amg_matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
-            # classical (Ruge–Stüben) AMG; forward Gauss–Seidel before, backward after: a symmetric
-            # V-cycle (valid for CG) at one sweep each. On the 50k-cell benchmark it solved to 1e-10 in
-            # 58 ms against 104-123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
-            self._amg = pyamg.ruge_stuben_solver(
-                A, max_coarse=500, coarse_solver="splu",
-                presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
-            self._amg_built_at = self.n_steps
-        return self._vcycle
-
-    def _vcycle(self, b: np.ndarray, level: int = 0) -> np.ndarray:
-        """One AMG V-cycle from a zero guess (pyamg's cycle, without its residual norms)."""
-        levels = self._amg.levels
-        if level == len(levels) - 1:
-            return self._amg.coarse_solver(levels[level].A, b)
-        lv = levels[level]
-        x = np.zeros_like(b)
-        lv.presmoother(lv.A, x, b)
-        x += lv.P @ self._vcycle(lv.R @ (b - lv.A @ x), level + 1)
-        lv.postsmoother(lv.A, x, b)
-        return x
-
     def _correct(self, diag, upper, lower, b, *, dt=None, relax=1.0, U_prev=None, flux_prev=None, simplec=False,
                  p_relax=1.0, rtol=None):
         """One pressure correction: Rhie–Chow fluxes, pressure equation, conservative fluxes, velocity update."""
@@ -409,7 +382,7 @@ class FluidSolver:
         if dt is not None:
             div += rho * V * (self.alpha - self.alpha_old) / dt
         rhs0 = -div + self._sum_b(gam_b * self.bc.pressure)
-        M = self._pressure_matrix_solver(A)
+        M = self.amg.for_step(A, self.n_steps)
         p = self.p.copy()
         iters = []
         nonorth = np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None])
@@ -442,15 +415,12 @@ class FluidSolver:
         """
         out = {name: np.array(getattr(self, name)) for name in
                ("U", "p", "alpha", "alpha_old", "mass_flux", "source_explicit", "source_implicit")}
-        out.update(time=float(self.time), n_steps=int(self.n_steps), amg_built_at=int(self._amg_built_at))
-        if self._amg is not None:
-            out["amg_data"], out["amg_indices"], out["amg_indptr"] = (a.copy() for a in self._amg_matrix)
+        out.update(time=float(self.time), n_steps=int(self.n_steps))
+        out.update(self.amg.state())
         return out
 
     def restore(self, state: dict) -> None:
         """Load a :meth:`state` dict (e.g. read back from an ``.npz`` checkpoint) into this solver (same mesh)."""
-        import pyamg
-
         n = self.mesh.n_cells
         for name, shape in (("U", (n, 3)), ("p", (n,)), ("alpha", (n,)), ("alpha_old", (n,)),
                             ("mass_flux", (self.mesh.n_faces,)), ("source_explicit", (n, 3)),
@@ -461,17 +431,7 @@ class FluidSolver:
             setattr(self, name, a)
         self.time = float(state["time"])
         self.n_steps = int(state["n_steps"])
-        self._amg_built_at = int(state["amg_built_at"])
-        self._amg = None
-        if "amg_data" in state:
-            import scipy.sparse as sp
-
-            A = sp.csr_matrix((np.asarray(state["amg_data"]), np.asarray(state["amg_indices"]),
-                               np.asarray(state["amg_indptr"])), shape=(n, n))
-            self._amg_matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
-            self._amg = pyamg.ruge_stuben_solver(
-                A, max_coarse=500, coarse_solver="splu",
-                presmoother=("gauss_seidel", {"sweep": "forward"}), postsmoother=("gauss_seidel", {"sweep": "backward"}))
+        self.amg.restore(state, n)
         self._ddt_key = None
 
     def continuity_residual(self, dt: float | None = None) -> float:
