@@ -43,9 +43,9 @@ def _operators(s, diag):
     # pressure gradient: grad = Gc p + Gb p_b, p_b = p_P (zero gradient) or fixed
     zg = ~s.is_p
     Ez = sp.csr_matrix((np.ones(int(zg.sum())), (bi[zg], ob[zg])), shape=(nb, n))
-    Gfull = (s.grad.cells + s.grad.boundary @ Ez).tocsr()
+    Gfull = (s.grad_p.cells + s.grad_p.boundary @ Ez).tocsr()
     pfix = np.where(s.is_p, s.bc.pressure, 0.0)
-    g0 = (s.grad.boundary @ pfix).reshape(n, 3)
+    g0 = (s.grad_p.boundary @ pfix).reshape(n, 3)
     G = [Gfull[k::3] for k in range(3)]
     a_int, a_b = s._alpha_faces()
     D = s.alpha * m.cell_volume / diag

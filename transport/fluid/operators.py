@@ -20,17 +20,27 @@ class LeastSquaresGradient:
     ``grad_P = M_P^-1 sum_f w_f d_f (phi_f' - phi_P)`` with ``d_f`` the vector
     from ``P`` to the neighbour centroid (internal faces) or to the boundary
     face centroid, ``w_f = 1 / |d_f|^2`` and ``M_P = sum_f w_f d_f d_f^T``
-    (Moukalled et al. 2016, sec. 9.3). Boundary values come in per field.
+    (Moukalled et al. 2016, sec. 9.3). Boundary values come in per field;
+    ``include`` (n_boundary_faces,) bool leaves boundary faces out of the stencil:
+    a zero-gradient face is better left out than given the cell value, which on a
+    skewed cell (the face centre offset along the wall) would pull the tangential
+    gradient toward zero. Where the stencil spans fewer than three directions, the
+    pseudo-inverse gives the gradient in the directions it spans.
 
     Call with ``phi`` (n_cells,) or (n_cells, m) and boundary values
     (n_boundary_faces,) or (n_boundary_faces, m); returns (n_cells, 3) or
     (n_cells, 3, m) [unit of phi / m], axis 1 the derivative direction.
     """
 
-    def __init__(self, mesh: FVMesh):
+    def __init__(self, mesh: FVMesh, include=None):
         n, ni, nf = mesh.n_cells, mesh.n_internal_faces, mesh.n_faces
         d = mesh.delta
         w = 1.0 / np.einsum("ij,ij->i", d, d)
+        if include is not None:  # boundary faces left out of the stencil (zero-gradient faces)
+            include = np.asarray(include, dtype=bool)
+            if include.shape != (nf - ni,):
+                raise ValueError(f"include must have shape ({nf - ni},), got {include.shape}")
+            w[ni:][~include] = 0.0
         own, nei = mesh.owner, mesh.neighbour
         M = np.zeros((n, 3, 3))
         outer = w[:, None, None] * d[:, :, None] * d[:, None, :]

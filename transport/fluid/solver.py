@@ -181,7 +181,6 @@ class FluidSolver:
         self.k_int = S - d * (ss / dS)[:, None]          # non-orthogonal part of S [m²]
         self.coef_b = m.face_mag[ni:] / m.wall_distance  # |S|/d_n [m]
         self.normal_b = m.face_area[ni:] / m.face_mag[ni:, None]
-        self.grad = LeastSquaresGradient(m)
         self.pattern = FacePattern(m)
         kind = self.bc.kind
         self.is_p = kind == PRESSURE
@@ -189,6 +188,9 @@ class FluidSolver:
         self.is_wall = kind == WALL
         self.is_sym = kind == SYMMETRY
         self.fixed_U = self.is_vel | self.is_wall
+        # gradient stencils: fixed-value faces only (velocity: walls, inlets, symmetry mirror values)
+        self.grad_u = LeastSquaresGradient(m, include=~self.is_p)
+        self.grad_p = LeastSquaresGradient(m, include=self.is_p)
 
     def _sum_int(self, face_values: np.ndarray) -> np.ndarray:
         """Net outflow per cell of an internal-face quantity ``(ni,)`` or ``(ni, k)`` (owner +, neighbour -)."""
@@ -250,12 +252,12 @@ class FluidSolver:
     def velocity_gradient(self, U: np.ndarray | None = None) -> np.ndarray:
         """(n_cells, 3, 3) [1/s], ``G[c, i, j] = dU_j / dx_i``."""
         U = self.U if U is None else U
-        return self.grad(U, self.boundary_velocity(U))
+        return self.grad_u(U, self.boundary_velocity(U))
 
     def pressure_gradient(self, p: np.ndarray | None = None) -> np.ndarray:
         """(n_cells, 3) [Pa/m]."""
         p = self.p if p is None else p
-        return self.grad(p, self.boundary_pressure(p))
+        return self.grad_p(p, self.boundary_pressure(p))
 
     # ------------------------------------------------------------------ momentum
     def _alpha_faces(self):
@@ -282,7 +284,7 @@ class FluidSolver:
         b = np.zeros((n, 3))
         U = self.U
         Ub = self.boundary_velocity()
-        G = self.grad(U, Ub)
+        G = self.grad_u(U, Ub)
         # boundary diffusion: walls and velocity inlets implicitly; a symmetry plane takes only the
         # normal part, -Gamma_b (U_P . n) n, explicitly (tangential components see no lag)
         gb = np.where(self.fixed_U, self.mu * a_b * self.coef_b, 0.0)
