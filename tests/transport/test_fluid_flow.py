@@ -171,3 +171,14 @@ def test_prism_duct_from_roughfrac_msh_converges(tmp_path):
         errors.append(s.flow_rates()["outlet_main"] / _duct_flow_rate(w, H, 1.0, L, mu) - 1)
     order = np.log2(errors[0] / errors[1])
     assert abs(order - 2.0) <= 0.3
+
+
+def test_diverging_piso_is_reported():
+    """A Courant number that more than doubles past max_courant in one step (here: fluxes scaled by 10 after
+    a step at Courant 0.02) is reported as divergence, not as a dt that is merely too large."""
+    m = slot_mesh(8e-4, 1e-3, 4, n_along=4)
+    s = FluidSolver(m, 1000.0, 1e-3, inlet_velocity=0.1, max_courant=0.1)
+    s.step(1e-4)
+    s.mass_flux *= 10  # as a diverging step would leave it
+    with pytest.raises(FloatingPointError, match="diverging"):
+        s.step(1e-4)

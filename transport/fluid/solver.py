@@ -45,13 +45,15 @@ __all__ = ["FluidSolver", "StepInfo", "SteadyResult"]
 
 @dataclass(frozen=True)
 class StepInfo:
-    """One PISO step: ``dt`` [s], max Courant number, relative continuity residual, CG iterations per solve."""
+    """One PISO step: ``dt`` [s], max Courant number, max viscous number ``mu dt / (rho h^2)``
+    (``h`` the cube root of the cell volume), relative continuity residual, CG iterations per solve."""
 
     time: float
     dt: float
     courant: float
     continuity: float
     pressure_iterations: tuple
+    viscous: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -525,6 +527,14 @@ class FluidSolver:
         """
         dt = _positive("dt", dt)
         co = self.courant(dt)
+        prev = getattr(self, "_last_courant", None)
+        self._last_courant = co
+        if co > self.max_courant and prev is not None and co > 2.0 * prev:
+            raise FloatingPointError(
+                f"the flow is diverging at t = {self.time:g} s: the Courant number grew from {prev:.3g} to {co:.3g} in "
+                f"one step (dt = {dt:g} s), past max_courant = {self.max_courant:g}. Plain PISO has been seen to "
+                f"diverge on tetrahedra once the viscous number mu dt / (rho h^2) passes about 0.5: use a smaller dt "
+                f"or more n_correctors")
         if co > self.max_courant:
             raise ValueError(f"dt = {dt:g} s gives a Courant number {co:.3g} above max_courant = {self.max_courant:g}; "
                              f"use dt <= {dt * self.max_courant / co:.3g} s")
@@ -544,10 +554,11 @@ class FluidSolver:
         if not (np.all(np.isfinite(self.U)) and np.all(np.isfinite(self.p))):
             raise FloatingPointError(f"the flow diverged at t = {self.time + dt:g} s (dt = {dt:g} s): non-finite U or p")
         self.last_continuity = self.continuity_residual(dt)
+        viscous = float(self.mu * dt / (self.rho * np.cbrt(self.mesh.cell_volume).min() ** 2))
         self.alpha_old = self.alpha.copy()
         self.time += dt
         self.n_steps += 1
-        return StepInfo(self.time, dt, co, self.last_continuity, tuple(iters))
+        return StepInfo(self.time, dt, co, self.last_continuity, tuple(iters), viscous)
 
     # ------------------------------------------------------------------ outputs
     def flow_rates(self) -> dict:
