@@ -101,15 +101,10 @@ def test_unstable_dt_is_an_error():
         s.step(1.0)
 
 
-@pytest.mark.slow
-def test_tetrahedral_slot(tmp_path):
-    """The same plane Poiseuille flow on ~4400 gmsh tetrahedra (about the cell count of the hexahedral
-    N = 10 slot of the same box, 4000 cells): measured Q error -5.1 % (hex: +2.0 %); asserted below 10 %."""
-    gmsh = pytest.importorskip("gmsh")
-    from transport.fluid import read_fv_mesh
+def _tet_box(path, L, w, H, size):
+    """A gmsh tetrahedral box: inlet x = 0, outlet_main x = L, wall_main y = 0, w, symmetry z = 0, H."""
+    import gmsh
 
-    w, L, H = 1e-3, 4e-3, 1e-3
-    path = tmp_path / "box.msh"
     gmsh.initialize()
     try:
         gmsh.option.setNumber("General.Terminal", 0)
@@ -125,12 +120,49 @@ def test_tetrahedral_slot(tmp_path):
         for k, (name, tags) in enumerate(groups.items()):
             gmsh.model.addPhysicalGroup(2, tags, k + 1, name)
         gmsh.model.addPhysicalGroup(3, [1], 100, "fluid")
-        gmsh.option.setNumber("Mesh.MeshSizeMax", 0.17 * w)
-        gmsh.option.setNumber("Mesh.MeshSizeMin", 0.17 * w)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", size)
         gmsh.model.mesh.generate(3)
         gmsh.write(str(path))
     finally:
         gmsh.finalize()
+
+
+def test_piso_on_tetrahedra_damps_a_perturbation(tmp_path):
+    """No driving, a random velocity field of 1e-6 m/s on tetrahedra with symmetry planes: the discrete
+    Stokes operator is dissipative, so PISO must damp it: two correctors at a largest viscous number
+    mu dt/(rho h^2) of 1 and four at 5 (h = cube root of the smallest cell volume). Both held only once
+    the symmetry planes' normal term went implicit into the predictor."""
+    pytest.importorskip("gmsh")
+    from transport.fluid import read_fv_mesh
+
+    path = tmp_path / "box.msh"
+    _tet_box(path, 2e-3, 1e-3, 1e-3, 0.25e-3)
+    m = read_fv_mesh(path)
+    h_min = np.cbrt(m.cell_volume.min())
+    for n_corr, viscous in ((2, 1.0), (4, 5.0)):
+        s = FluidSolver(m, 1000.0, 0.1, inlet_pressure=0.0, n_correctors=n_corr, max_courant=1e9)
+        s.U = np.random.default_rng(0).standard_normal(s.U.shape) * 1e-6
+        dt = viscous * 1000.0 * h_min**2 / 0.1
+        for _ in range(30):
+            info = s.step(dt)
+        assert info.viscous == pytest.approx(viscous, rel=1e-9)
+        # measured: 1e-8 (two correctors) and 2e-12 (four) after 30 steps; two correctors at a viscous
+        # number of 2 grew from 7e-8 to 4e-7 over the last 20 steps instead (the PISO splitting limit)
+        assert np.abs(s.U).max() < 5e-8  # decayed 20-fold from its start
+        assert info.continuity < 1e-8
+
+
+@pytest.mark.slow
+def test_tetrahedral_slot(tmp_path):
+    """The same plane Poiseuille flow on ~4400 gmsh tetrahedra (about the cell count of the hexahedral
+    N = 10 slot of the same box, 4000 cells): measured Q error -5.1 % (hex: +2.0 %); asserted below 10 %."""
+    pytest.importorskip("gmsh")
+    from transport.fluid import read_fv_mesh
+
+    w, L, H = 1e-3, 4e-3, 1e-3
+    path = tmp_path / "box.msh"
+    _tet_box(path, L, w, H, 0.17 * w)
     m = read_fv_mesh(path)
     s = FluidSolver(m, 1000.0, 1e-3, inlet_pressure=1.0)
     r = s.solve_steady(method="simplec", tol=1e-8, max_iterations=3000)

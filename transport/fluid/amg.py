@@ -6,8 +6,10 @@ a valid preconditioner for CG. On the 50k-cell benchmark it solved to 1e-10 in
 58 ms against 104–123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
 The hierarchy is built from the matrix of one step and reused for the next
 ``rebuild_every - 1`` steps (an older hierarchy only costs iterations, never
-accuracy); the matrix it was built from travels in checkpoints, so a resumed run
-rebuilds the very same preconditioner.
+accuracy), or sooner when a solve with it needs more than 100 CG iterations (the
+solver then rebuilds from the current matrix and solves again); the matrix it was
+built from travels in checkpoints, so a resumed run rebuilds the very same
+preconditioner.
 """
 
 from __future__ import annotations
@@ -35,9 +37,9 @@ class ScheduledAMG:
         self.built_at = -1
         self.matrix = None
 
-    def for_step(self, A: sp.csr_matrix, step: int):
-        """The preconditioner to use at ``step`` for matrix ``A`` (building it if the schedule says so)."""
-        if self.ml is None or step - self.built_at >= self.rebuild_every:
+    def for_step(self, A: sp.csr_matrix, step: int, *, force: bool = False):
+        """The preconditioner to use at ``step`` for matrix ``A`` (building it if the schedule says so, or ``force``)."""
+        if force or self.ml is None or step - self.built_at >= self.rebuild_every:
             self.matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
             self.ml = _hierarchy(A)
             self.built_at = int(step)

@@ -86,14 +86,11 @@ def solve_coupled(s, *, max_iterations: int = 20, tol: float = 1e-10):
         op = _operators(s, diag)
         aV = sp.diags(s.alpha * V)
         Z = sp.csr_matrix((n, n))
-        # symmetry planes implicitly: b holds the lagged -Gamma_b (U_P . n) n; replace it by the
-        # component-coupled implicit form Gamma_b n_c n_d U_d
+        # symmetry planes implicitly, in their component-coupled form Gamma_b n_c n_d U_d
         sym = s.is_sym
         gam = s.mu * s.alpha[s.own_b[sym]] * s.coef_b[sym]
         nrm = s.normal_b[sym]
         osym = s.own_b[sym]
-        un = np.einsum("ij,ij->i", s.U[osym], nrm)
-        b = b + np.stack([np.bincount(osym, gam * un * nrm[:, c], minlength=n) for c in range(3)], axis=1)
         rows = []
         for c in range(3):
             blocks = [Z, Z, Z, aV @ op["G"][c]]

@@ -190,9 +190,9 @@ class FluidSolver:
         self.is_wall = kind == WALL
         self.is_sym = kind == SYMMETRY
         self.fixed_U = self.is_vel | self.is_wall
-        # gradient stencils: fixed-value faces only (velocity: walls, inlets, symmetry mirror values)
-        self.grad_u = LeastSquaresGradient(m, include=~self.is_p)
-        self.grad_p = LeastSquaresGradient(m, include=self.is_p)
+        # one least-squares stencil with every boundary face (a zero-gradient face takes the cell
+        # value); leaving zero-gradient faces out made SIMPLEC diverge on the tetrahedral slot
+        self.grad_u = self.grad_p = LeastSquaresGradient(m)
 
     def _sum_int(self, face_values: np.ndarray) -> np.ndarray:
         """Net outflow per cell of an internal-face quantity ``(ni,)`` or ``(ni, k)`` (owner +, neighbour -)."""
@@ -287,12 +287,11 @@ class FluidSolver:
         U = self.U
         Ub = self.boundary_velocity()
         G = self.grad_u(U, Ub)
-        # boundary diffusion: walls and velocity inlets implicitly; a symmetry plane takes only the
-        # normal part, -Gamma_b (U_P . n) n, explicitly (tangential components see no lag)
+        # boundary diffusion: walls and velocity inlets implicitly. A symmetry plane acts on the normal
+        # velocity only, -Gamma_b (U_P . n) n: not in b here; the predictor takes it implicitly per
+        # component (_predict) and the correctors with the predicted velocity (_symmetry_force)
         gb = np.where(self.fixed_U, self.mu * a_b * self.coef_b, 0.0)
-        gs = np.where(self.is_sym, self.mu * a_b * self.coef_b, 0.0)
-        un = np.einsum("ij,ij->i", U[self.own_b], self.normal_b)
-        b -= self._sum_b((gs * un)[:, None] * self.normal_b)
+        self._sym_coef = np.where(self.is_sym, self.mu * a_b * self.coef_b, 0.0)
         fb = self.mass_flux[ni:]
         conv_diag = np.where(self.is_p, np.maximum(fb, 0.0), 0.0) + np.where(self.is_vel, np.maximum(fb, 0.0), 0.0)
         diag += self._sum_b(gb + conv_diag)
@@ -318,6 +317,36 @@ class FluidSolver:
         b += V[:, None] * self.source_explicit
         return diag, upper, lower, b
 
+    def _symmetry_force(self, U: np.ndarray) -> np.ndarray:
+        """(n, 3) [N]: ``-sum_b Gamma_b (U_P . n) n`` over each cell's symmetry faces."""
+        if not np.any(self.is_sym):
+            return np.zeros_like(U)
+        un = np.einsum("ij,ij->i", U[self.own_b], self.normal_b)
+        return -self._sum_b((self._sym_coef * un)[:, None] * self.normal_b)
+
+    def _predict(self, diag, upper, lower, rhs, U_lag):
+        """Solve the momentum equation ``A U + symmetry term = rhs`` component by component.
+
+        The symmetry term ``Gamma_b n_c (n . U)`` is implicit in its ``n_c^2`` part (a per-component
+        diagonal) and lagged in the cross terms (exact for planes normal to an axis).
+        """
+        if not np.any(self.is_sym):
+            return self._solve_momentum(self.pattern.matrix(diag, upper, lower), rhs, U_lag)
+        n = self.normal_b
+        g = self._sym_coef
+        un = np.einsum("ij,ij->i", U_lag[self.own_b], n)
+        out = np.empty_like(rhs)
+        solved = {}
+        for c in range(3):
+            d_c = diag + self._sum_b(g * n[:, c] ** 2)
+            cross = g * n[:, c] * (un - n[:, c] * U_lag[self.own_b, c])
+            r_c = rhs[:, c] - self._sum_b(cross)
+            key = d_c.tobytes()
+            if key not in solved:
+                solved[key] = self.pattern.matrix(d_c, upper, lower)
+            out[:, c] = self._solve_momentum(solved[key], r_c[:, None], U_lag[:, c:c + 1])[:, 0]
+        return out
+
     def _offdiag_times(self, upper, lower, U):
         """``sum_N a_PN U_N`` per cell: the off-diagonal part of the matrix times ``U`` (n, k)."""
         return self.pattern.matrix(np.zeros(self.mesh.n_cells), upper, lower) @ U
@@ -330,7 +359,7 @@ class FluidSolver:
 
         Dinv = 1.0 / A.diagonal()
         out = np.empty_like(U0)
-        for k in range(3):
+        for k in range(U0.shape[1]):
             out[:, k], its = bicgstab(A, rhs[:, k], U0[:, k], Dinv, rtol=self.momentum_tol)
             if its < 0:  # breakdown or no convergence: GMRES instead
                 M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
@@ -400,7 +429,13 @@ class FluidSolver:
             # so |r|_2 <= continuity_tol * inflow / sqrt(n) guarantees the relative L1 continuity residual
             inflow = float(-np.minimum(mstar_b, 0.0).sum())
             atol = self.continuity_tol * inflow / np.sqrt(m.n_cells) if rtol is None else 0.0
-            p, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=1000)
+            try:
+                p_new, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=100)
+            except FloatingPointError:  # the reused hierarchy no longer fits this matrix: rebuild, solve again
+                M = self.amg.for_step(A, self.n_steps, force=True)
+                p_new, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=1000)
+                its += 100
+            p = p_new
             iters.append(its)
         flux = self.mass_flux.copy()
         flux[:ni] = mstar_int - (cp * (p[self.nei] - p[self.own_i]) + corr)
@@ -452,7 +487,7 @@ class FluidSolver:
     def momentum_residual(self) -> float:
         """``|b - alpha V grad p - A U|_1 / |diag(A) U|_1`` of the steady momentum equation at the current state."""
         diag, upper, lower, b = self._assemble_momentum(None)
-        bp = b - (self.alpha * self.mesh.cell_volume)[:, None] * self.pressure_gradient()
+        bp = b - (self.alpha * self.mesh.cell_volume)[:, None] * self.pressure_gradient() + self._symmetry_force(self.U)
         r = bp - diag[:, None] * self.U - self._offdiag_times(upper, lower, self.U)
         return float(np.abs(r).sum() / max(np.abs(diag[:, None] * self.U).sum(), 1e-300))
 
@@ -486,7 +521,7 @@ class FluidSolver:
             diag, upper, lower, b = self._assemble_momentum(None)
             V = self.mesh.cell_volume
             gp = self.pressure_gradient()
-            bp = b - (self.alpha * V)[:, None] * gp
+            bp = b - (self.alpha * V)[:, None] * gp + self._symmetry_force(self.U)
             r = bp - diag[:, None] * self.U - self._offdiag_times(upper, lower, self.U)
             res = float(np.abs(r).sum() / max(np.abs(diag[:, None] * self.U).sum(), 1e-300))
             if it > 2 and res < tol:
@@ -494,8 +529,8 @@ class FluidSolver:
             U_prev, flux_prev = self.U.copy(), self.mass_flux.copy()
             diag_r = diag / relax_u
             b_r = b + ((1.0 - relax_u) * diag_r)[:, None] * self.U
-            A = self.pattern.matrix(diag_r, upper, lower)
-            self.U = self._solve_momentum(A, b_r - (self.alpha * V)[:, None] * gp, self.U)
+            self.U = self._predict(diag_r, upper, lower, b_r - (self.alpha * V)[:, None] * gp, self.U)
+            b_r = b_r + self._symmetry_force(self.U)
             self._correct(diag_r, upper, lower, b_r, relax=relax_u, U_prev=U_prev, flux_prev=flux_prev,
                           simplec=True)
             if not np.all(np.isfinite(self.U)):
@@ -542,9 +577,9 @@ class FluidSolver:
         self._flux_old = self.mass_flux.copy()
         diag, upper, lower, b = self._assemble_momentum(dt)
         if momentum_predictor:
-            A = self.pattern.matrix(diag, upper, lower)
             gp = self.pressure_gradient()
-            self.U = self._solve_momentum(A, b - (self.alpha * self.mesh.cell_volume)[:, None] * gp, self.U)
+            self.U = self._predict(diag, upper, lower, b - (self.alpha * self.mesh.cell_volume)[:, None] * gp, self.U)
+        b = b + self._symmetry_force(self.U)
         iters = []
         for k in range(self.n_correctors):
             final = k == self.n_correctors - 1
