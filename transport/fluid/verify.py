@@ -113,8 +113,15 @@ def startup_flow_rate(t_over_tau: float = 0.1, *, n_across: int = 16, steps: int
 
 
 def _poiseuille_n10() -> Check:
+    """Q / cubic law at N = 10 against the scheme's exact discrete value 1 + 2/N^2 = 1.02 (to 1e-9).
+
+    The issue asks for 'within 2 %' at N = 10: the scheme's error is exactly 2.0 %, so that band
+    is met with zero margin and a check against it would pass or fail on the last bits of
+    rounding; the discrete value is the sharper test of an installation.
+    """
     ratio, _ = poiseuille_flow_rate(10)
-    return Check("poiseuille_n10", ratio, 1.0, 0.02, note="Q / cubic law, 10 cells across (scheme: 1 + 2/N^2)")
+    return Check("poiseuille_n10", ratio, 1.0 + 2.0 / 10**2, 1e-9,
+                 note="Q / cubic law, 10 cells across; exact discrete value 1 + 2/N^2 (2.0 % above the cubic law)")
 
 
 def _poiseuille_slope() -> Check:
