@@ -1,9 +1,8 @@
 """One PISO step (momentum predictor + two pressure correctors) on a ~50k-cell hexahedral slot.
 
-    OMP_NUM_THREADS=1 python benchmarks/fluid_piso_step.py [--cells-across 10] [--steps 10] [--pressure-tol 1e-10]
+    python benchmarks/fluid_piso_step.py [--cells-across 10] [--steps 10] [--pressure-tol 1e-10]
 
-(Single-threaded BLAS: on the shared 2-core machine threaded BLAS calls inside the Krylov solvers
-ran up to 20x slower under load.)
+(The solver's Krylov loops avoid BLAS; OMP_NUM_THREADS=1 still helps numpy elsewhere on a busy machine.)
 
 Prints the median wall time of a step and of its parts (momentum assembly, momentum solve,
 pressure corrections, AMG hierarchy build), the CG iterations, and the FV-mesh build time for
@@ -71,25 +70,37 @@ def main(argv=None):
     # AMG: build vs one solve on the step's pressure matrix (captured from the last corrector)
     A = s.amg.ml.levels[0].A
     b = A @ np.random.default_rng(0).standard_normal(A.shape[0])
-    import scipy.sparse.linalg as spla
+    from transport.fluid.krylov import cg
+
+    def vcycle(ml):
+        def apply(b, level=0):
+            lv = ml.levels
+            if level == len(lv) - 1:
+                return ml.coarse_solver(lv[level].A, b)
+            x = np.zeros_like(b)
+            lv[level].presmoother(lv[level].A, x, b)
+            x += lv[level].P @ apply(lv[level].R @ (b - lv[level].A @ x), level + 1)
+            lv[level].postsmoother(lv[level].A, x, b)
+            return x
+        return apply
 
     builds, solves, its = {}, {}, {}
     fb, bb = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"})
     kinds = {
-        "classical (used)": lambda: pyamg.ruge_stuben_solver(A, max_coarse=500, presmoother=fb, postsmoother=bb),
-        "smoothed aggregation": lambda: pyamg.smoothed_aggregation_solver(A, symmetry="symmetric", max_coarse=500,
-                                                                          presmoother=fb, postsmoother=bb),
+        "classical (used)": lambda: pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu",
+                                                             presmoother=fb, postsmoother=bb),
+        "smoothed aggregation": lambda: pyamg.smoothed_aggregation_solver(
+            A, symmetry="symmetric", max_coarse=500, coarse_solver="splu", presmoother=fb, postsmoother=bb),
     }
     for kind, make in kinds.items():
         for _ in range(5):
             t = time.process_time()
             ml = make()
             builds.setdefault(kind, []).append(time.process_time() - t)
-            count = [0]
             t = time.process_time()
-            spla.cg(A, b, rtol=1e-6, M=ml.aspreconditioner(cycle="V"), callback=lambda x: count.__setitem__(0, count[0] + 1))
+            _, n_it = cg(A, b, np.zeros_like(b), vcycle(ml), rtol=1e-6)
             solves.setdefault(kind, []).append(time.process_time() - t)
-            its[kind] = count[0]
+            its[kind] = n_it
     for kind in kinds:
         print(f"AMG {kind} ({A.shape[0]} unknowns, CPU time): build {med(builds[kind]) * 1e3:.1f} ms, "
               f"CG from zero to 1e-6 {med(solves[kind]) * 1e3:.1f} ms ({its[kind]} iterations)")
