@@ -6,7 +6,7 @@ import numpy as np
 
 from .mesh import FVMesh
 
-__all__ = ["Locator"]
+__all__ = ["Locator", "sample_cells"]
 
 
 class Locator:
@@ -72,3 +72,23 @@ class Locator:
             out[todo[hit]] = c[hit]
             todo = todo[~hit]
         return out
+
+
+def sample_cells(mesh: FVMesh, cell, x, U, grad_U, grad_p, alpha) -> dict:
+    """Cell fields at points ``x`` (m, 3) held by ``cell`` (m,) (-1: outside, NaN out).
+
+    ``U`` is reconstructed linearly, ``U_P + (x - x_P) . grad U_P``; ``grad_p``, the vorticity
+    ``curl U`` and ``alpha`` are the holding cell's values. ``grad_U[c, i, j] = dU_j/dx_i``.
+    """
+    ok = cell >= 0
+    c = cell[ok]
+    out_U = np.full((len(x), 3), np.nan)
+    out_U[ok] = U[c] + np.einsum("mi,mij->mj", x[ok] - mesh.cell_centre[c], grad_U[c])
+    gp = np.full((len(x), 3), np.nan)
+    gp[ok] = grad_p[c]
+    G = grad_U[c]
+    w = np.full((len(x), 3), np.nan)
+    w[ok] = np.column_stack([G[:, 1, 2] - G[:, 2, 1], G[:, 2, 0] - G[:, 0, 2], G[:, 0, 1] - G[:, 1, 0]])
+    a = np.full(len(x), np.nan)
+    a[ok] = alpha[c]
+    return {"cell": cell, "U": out_U, "grad_p": gp, "vorticity": w, "alpha": a}

@@ -1,6 +1,6 @@
 """Incompressible, volume-averaged laminar flow: cell-centred collocated FV, SIMPLEC and PISO.
 
-Equations (model A of Zhou et al. 2010, *J. Fluid Mech.* 661, 482, "set II";
+Equations (model A of Zhou et al. 2010, *J. Fluid Mech.* 661, 482, "set I";
 CFDEM's "model A"; reference study 003 eqs. 2–3, 004 eq. 3), fluid volume fraction
 ``alpha`` (default 1 everywhere)::
 
@@ -635,24 +635,13 @@ class FluidSolver:
         ``vorticity`` (m, 3) [1/s] and ``alpha`` (m,) [-] of the holding cell
         (NaN outside the mesh).
         """
-        from .sampling import Locator
+        from .sampling import Locator, sample_cells
 
         if getattr(self, "_locator", None) is None:
             self._locator = Locator(self.mesh)
         x = np.asarray(points, dtype=np.float64).reshape(-1, 3)
-        cell = self._locator(x)
-        ok = cell >= 0
-        c = cell[ok]
-        G = self.velocity_gradient()
-        U = np.full((len(x), 3), np.nan)
-        U[ok] = self.U[c] + np.einsum("mi,mij->mj", x[ok] - self.mesh.cell_centre[c], G[c])
-        gp = np.full((len(x), 3), np.nan)
-        gp[ok] = self.pressure_gradient()[c]
-        w = np.full((len(x), 3), np.nan)
-        w[ok] = np.column_stack([G[c, 1, 2] - G[c, 2, 1], G[c, 2, 0] - G[c, 0, 2], G[c, 0, 1] - G[c, 1, 0]])
-        a = np.full(len(x), np.nan)
-        a[ok] = self.alpha[c]
-        return {"cell": cell, "U": U, "grad_p": gp, "vorticity": w, "alpha": a}
+        return sample_cells(self.mesh, self._locator(x), x, self.U, self.velocity_gradient(),
+                            self.pressure_gradient(), self.alpha)
 
     def write_vtu(self, path) -> None:
         """Cell fields U [m/s], p [Pa], alpha [-], wall_shear [Pa], vorticity [1/s] as VTK ``.vtu`` (atomic)."""
