@@ -88,7 +88,7 @@ def solve_coupled(s, *, max_iterations: int = 20, tol: float = 1e-10):
         Z = sp.csr_matrix((n, n))
         # symmetry planes implicitly, in their component-coupled form Gamma_b n_c n_d U_d
         sym = s.is_sym
-        gam = s.mu * s.alpha[s.own_b[sym]] * s.coef_b[sym]
+        gam = s._viscosity_faces()[1][sym] * s.alpha[s.own_b[sym]] * s.coef_b[sym]
         nrm = s.normal_b[sym]
         osym = s.own_b[sym]
         rows = []

@@ -218,6 +218,32 @@ class FluidSolver:
             raise ValueError(f"alpha must lie in (0, 1]; got min {a.min():.3g}, max {a.max():.3g}")
         self.alpha = a.copy()
 
+    def set_eddy_viscosity(self, mu_t=None, wall_viscosity=None) -> None:
+        """Turbulence hook: cell eddy viscosity ``mu_t`` (n_cells,) [Pa s] >= 0, added to ``mu`` on the
+        faces, and the effective viscosity of each boundary face ``wall_viscosity`` (n_b,) [Pa s] (a
+        wall function's ``mu y+ kappa / ln(E y+)``); ``None`` resets to laminar."""
+        n, nb = self.mesh.n_cells, self.mesh.n_faces - self.mesh.n_internal_faces
+        self.mu_t = None if mu_t is None else np.asarray(mu_t, dtype=np.float64).copy()
+        self.mu_wall = None if wall_viscosity is None else np.asarray(wall_viscosity, dtype=np.float64).copy()
+        if self.mu_t is not None and (self.mu_t.shape != (n,) or np.any(self.mu_t < 0)):
+            raise ValueError(f"mu_t must be ({n},) and >= 0, got shape {self.mu_t.shape}")
+        if self.mu_wall is not None and (self.mu_wall.shape != (nb,) or np.any(self.mu_wall <= 0)):
+            raise ValueError(f"wall_viscosity must be ({nb},) and > 0, got shape {self.mu_wall.shape}")
+
+    def _viscosity_faces(self):
+        """Effective viscosity on internal faces (ni,) and boundary faces (n_b,) [Pa s]."""
+        ni = self.mesh.n_internal_faces
+        nb = self.mesh.n_faces - ni
+        mu_t = getattr(self, "mu_t", None)
+        if mu_t is None:
+            mu_int, mu_b = np.full(ni, self.mu), np.full(nb, self.mu)
+        else:
+            mu_int, mu_b = self.mu + interpolate(self.mesh, mu_t), self.mu + mu_t[self.own_b]
+        mu_wall = getattr(self, "mu_wall", None)
+        if mu_wall is not None:
+            mu_b = np.where(self.is_wall, mu_wall, mu_b)
+        return mu_int, mu_b
+
     def set_momentum_source(self, explicit=None, implicit=None) -> None:
         """Per-cell momentum source ``S_exp - K_imp U``: ``explicit`` (n_cells, 3) [N/m³], ``implicit`` (n_cells,) [kg/(m³ s)] >= 0."""
         n = self.mesh.n_cells
@@ -278,7 +304,8 @@ class FluidSolver:
         V = m.cell_volume
         a_int, a_b = self._alpha_faces()
         flux = self.mass_flux[:ni]
-        gam = self.mu * a_int * self.coef_int
+        mu_int, mu_b = self._viscosity_faces()
+        gam = mu_int * a_int * self.coef_int
         upper = -gam + np.minimum(flux, 0.0)
         lower = -gam - np.maximum(flux, 0.0)
         diag = np.bincount(self.own_i, gam + np.maximum(flux, 0.0), minlength=n) + np.bincount(
@@ -290,8 +317,8 @@ class FluidSolver:
         # boundary diffusion: walls and velocity inlets implicitly. A symmetry plane acts on the normal
         # velocity only, -Gamma_b (U_P . n) n: not in b here; the predictor takes it implicitly per
         # component (_predict) and the correctors with the predicted velocity (_symmetry_force)
-        gb = np.where(self.fixed_U, self.mu * a_b * self.coef_b, 0.0)
-        self._sym_coef = np.where(self.is_sym, self.mu * a_b * self.coef_b, 0.0)
+        gb = np.where(self.fixed_U, mu_b * a_b * self.coef_b, 0.0)
+        self._sym_coef = np.where(self.is_sym, mu_b * a_b * self.coef_b, 0.0)
         fb = self.mass_flux[ni:]
         conv_diag = np.where(self.is_p, np.maximum(fb, 0.0), 0.0) + np.where(self.is_vel, np.maximum(fb, 0.0), 0.0)
         diag += self._sum_b(gb + conv_diag)
@@ -301,7 +328,7 @@ class FluidSolver:
         # non-orthogonal diffusion correction (explicit)
         if np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None]):
             Gf = interpolate(m, G)
-            corr = (self.mu * a_int)[:, None] * np.einsum("fd,fdc->fc", self.k_int, Gf)
+            corr = (mu_int * a_int)[:, None] * np.einsum("fd,fdc->fc", self.k_int, Gf)
             b += self._sum_int(corr)
         # deferred correction: upwind -> linear upwind
         if self.convection == "linear_upwind":
@@ -610,7 +637,7 @@ class FluidSolver:
         du = self.U[self.own_b] - Ub
         n = self.normal_b
         dt_ = du - np.einsum("ij,ij->i", du, n)[:, None] * n
-        tau = self.mu * dt_ / self.mesh.wall_distance[:, None]
+        tau = self._viscosity_faces()[1][:, None] * dt_ / self.mesh.wall_distance[:, None]
         tau[~self.is_wall] = 0.0
         return tau
 
@@ -643,10 +670,14 @@ class FluidSolver:
         return sample_cells(self.mesh, self._locator(x), x, self.U, self.velocity_gradient(),
                             self.pressure_gradient(), self.alpha)
 
-    def write_vtu(self, path) -> None:
-        """Cell fields U [m/s], p [Pa], alpha [-], wall_shear [Pa], vorticity [1/s] as VTK ``.vtu`` (atomic)."""
+    def write_vtu(self, path, *, extra: dict | None = None) -> None:
+        """Cell fields U [m/s], p [Pa], alpha [-], wall_shear [Pa], vorticity [1/s] as VTK ``.vtu`` (atomic).
+
+        ``extra``: more cell fields by name, e.g. :meth:`KEpsilon.fields` (k, epsilon, mu_t).
+        """
         from .output import write_fluid_vtu
 
-        write_fluid_vtu(path, self.mesh, {"U": self.U, "p": self.p, "alpha": self.alpha,
-                                          "wall_shear": self.cell_wall_shear(), "vorticity": self.vorticity()})
-
+        fields = {"U": self.U, "p": self.p, "alpha": self.alpha,
+                  "wall_shear": self.cell_wall_shear(), "vorticity": self.vorticity()}
+        fields.update(extra or {})
+        write_fluid_vtu(path, self.mesh, fields)
