@@ -67,7 +67,7 @@ def test_laminar_slot_relaminarisation_is_not_reached():
     Measured here (10 cells across a 1 mm slot, 40 mm long, 5 % inlet intensity, l = 0.07 Dh, 60 outer
     iterations): k/U^2 = 0.024 (standard), 0.017 (RNG) in the outlet half: NOT met. These high-Re models
     have no low-Re damping; the first cells sit at y+ < 1, where the wall function only fixes eps.
-    The test pins the measured state so that a change shows."""
+    The test pins the measured state so that a change shows (with low_re=True it is met: below)."""
     w, U = 1e-3, 0.2
     from transport.fluid import slot_mesh
 
@@ -80,3 +80,24 @@ def test_laminar_slot_relaminarisation_is_not_reached():
     ratio = ke.k[m.cell_centre[:, 0] > 20 * w].max() / U**2
     assert ratio > 1e-4  # the issue's target is missed (measured 0.024)
     assert ke.yplus().max() < 11.225  # all wall cells in the viscous sublayer
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("consts", [STANDARD, RNG])
+def test_low_re_damping_relaminarises_the_slot(consts):
+    """The same slot with low_re=True (Launder & Sharma's f_mu and f_2, without their D and E terms):
+    the inlet turbulence decays along the slot; measured k/U^2 near the outlet 6e-5 (standard) and
+    7.5e-7 (RNG). Asserted: below the issue's 1e-4 in the last 2.5 mm and falling along x."""
+    w, U = 1e-3, 0.2
+    from transport.fluid import slot_mesh
+
+    m = slot_mesh(40 * w, w, 10, n_along=80)
+    s = FluidSolver(m, 1000.0, 1e-3, inlet_velocity=U)
+    ke = KEpsilon(s, consts, intensity=0.05, length_scale=0.07 * 2 * w, low_re=True)
+    for _ in range(60):
+        s.solve_steady(tol=1e-8, max_iterations=5)
+        ke.update()
+    x = m.cell_centre[:, 0]
+    assert ke.k[x > 37.5 * w].max() / U**2 < 1e-4
+    stations = [ke.k[np.abs(x - xx) < 0.3 * w].max() for xx in np.arange(2.25, 40, 5) * w]
+    assert np.all(np.diff(stations) < 0)

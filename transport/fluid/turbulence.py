@@ -72,15 +72,20 @@ class KEpsilon:
         Inlet mixing length ``l`` [m]: ``eps_in = C_mu^(3/4) k_in^(3/2) / l``.
     relax : float
         Under-relaxation of the steady k and eps solves (default 0.7).
+    low_re : bool
+        Damp ``mu_t`` by Launder & Sharma's ``f_mu = exp(-3.4 / (1 + Re_t/50)^2)`` and C2 by
+        ``f_2 = 1 - 0.3 exp(-Re_t^2)``, ``Re_t = rho k^2 / (mu eps)`` (their extra D and E terms
+        are left out): what lets laminar flow relaminarise.
     """
 
     def __init__(self, solver, constants: KEpsilonConstants = STANDARD, *, intensity: float = 0.05,
-                 length_scale: float, relax: float = 0.7):
+                 length_scale: float, relax: float = 0.7, low_re: bool = False):
         if not (intensity > 0 and length_scale > 0 and 0 < relax <= 1):
             raise ValueError(f"intensity = {intensity!r}, length_scale = {length_scale!r} must be > 0 and "
                              f"relax = {relax!r} in (0, 1]")
         self.s = solver
         self.c = constants
+        self.low_re = bool(low_re)
         self.relax = float(relax)
         m = solver.mesh
         ni = m.n_internal_faces
@@ -100,8 +105,15 @@ class KEpsilon:
         self._ni = ni
         self.mu_t = self._mu_t()
 
+    def _re_t(self):
+        """Turbulence Reynolds number ``rho k^2 / (mu eps)`` [-]."""
+        return self.s.rho * self.k**2 / (self.s.mu * np.maximum(self.eps, 1e-30))
+
     def _mu_t(self):
-        return self.s.rho * self.c.c_mu * self.k**2 / np.maximum(self.eps, 1e-30)
+        mu_t = self.s.rho * self.c.c_mu * self.k**2 / np.maximum(self.eps, 1e-30)
+        if self.low_re:  # Launder & Sharma (1974) f_mu = exp(-3.4 / (1 + Re_t/50)^2)
+            mu_t = mu_t * np.exp(-3.4 / (1.0 + self._re_t() / 50.0) ** 2)
+        return mu_t
 
     def _solve(self, phi, gamma_int, gamma_b, fixed_b, b_src, d_src, dt, fixed_cells=None, fixed_values=None):
         """Upwind convection-diffusion of one scalar with sources ``b_src - d_src phi`` (per cell, already x V)."""
@@ -162,6 +174,8 @@ class KEpsilon:
         if c.rng:
             eta = np.sqrt(s2) * k / np.maximum(eps, 1e-30)
             c2 = c.c2 + c.c_mu * eta**3 * (1 - eta / c.eta0) / (1 + c.beta * eta**3)
+        if self.low_re:  # Launder & Sharma f_2 = 1 - 0.3 exp(-Re_t^2)
+            c2 = c2 * (1.0 - 0.3 * np.exp(-self._re_t() ** 2))
         yp = wall_yplus(k, self.y_wall, rho, mu, c.c_mu)
         eps_wall = np.where(yp > YPLUS_LAM, c.c_mu**0.75 * k**1.5 / (KAPPA * self.y_wall),
                             2.0 * mu * k / (rho * self.y_wall**2))
