@@ -184,6 +184,14 @@ class FluidSolver:
         self.coef_b = m.face_mag[ni:] / m.wall_distance  # |S|/d_n [m]
         self.normal_b = m.face_area[ni:] / m.face_mag[ni:, None]
         self.pattern = FacePattern(m)
+        # (x_f - x_C) . grad(phi)_C for C = owner / neighbour, as sparse (ni, 3 n) maps of the gradient
+        import scipy.sparse as sp
+
+        f3 = np.repeat(np.arange(ni), 3)
+        for name, cell in (("_r_own", self.own_i), ("_r_nei", self.nei)):
+            r = m.face_centre[:ni] - m.cell_centre[cell]
+            cols = (3 * cell[:, None] + np.arange(3)).ravel()
+            setattr(self, name, sp.csr_matrix((r.ravel(), (f3, cols)), shape=(ni, 3 * m.n_cells)))
         kind = self.bc.kind
         self.is_p = kind == PRESSURE
         self.is_vel = kind == VELOCITY
@@ -332,9 +340,8 @@ class FluidSolver:
             b += self._sum_int(corr)
         # deferred correction: upwind -> linear upwind
         if self.convection == "linear_upwind":
-            up = np.where(flux >= 0, self.own_i, self.nei)
-            r = m.face_centre[:ni] - m.cell_centre[up]
-            ho = np.einsum("fd,fdc->fc", r, G[up])
+            G3 = G.reshape(3 * n, 3)
+            ho = np.where((flux >= 0)[:, None], self._r_own @ G3, self._r_nei @ G3)  # (x_f - x_up) . grad U_up
             b -= self._sum_int(flux[:, None] * ho)
         if dt is not None:
             t = self.rho * V / dt
@@ -405,9 +412,9 @@ class FluidSolver:
         rho = self.rho
         a_int, a_b = self._alpha_faces()
         HbyA = (b - self._offdiag_times(upper, lower, self.U)) / diag[:, None]
-        gp = self.pressure_gradient()
         D = self.alpha * V / diag
         if simplec:
+            gp = self.pressure_gradient()
             h1 = np.bincount(self.own_i, upper, minlength=m.n_cells) + np.bincount(self.nei, lower, minlength=m.n_cells)
             Dt = self.alpha * V / (diag + h1)
             HbyA = HbyA + (Dt - D)[:, None] * gp
