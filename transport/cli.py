@@ -5,6 +5,7 @@
     transport dry-run CONFIG.toml [--cells N] [--json]
     transport run CONFIG.toml -o RUN_DIR [--resume] [--force] [--duration S]
     transport study CONFIG.toml --sweep angle=30,45,60,90 [--seeds N] -o OUT [--workers N] [--scheduler ADDR]
+    transport verify dem|fluid|coupling [CASE ...] [--json]
 
 Errors end with exit code 2 and one line on stderr.
 """
@@ -93,6 +94,11 @@ def _parser() -> argparse.ArgumentParser:
     dr.add_argument("config", help="run configuration, .toml")
     dr.add_argument("--cells", type=int, default=None, help="fluid cells, to report cell-steps (default: not reported)")
     dr.add_argument("--json", action="store_true", help="print the estimate as one JSON object")
+    vf = vsub.add_parser("fluid", help="fluid solver against analytic flows (Poiseuille, cubic law, junction split)",
+                         description="Run the fluid validation cases (all by default) and print measured, expected, "
+                         "tolerance and ok for each; exit 1 if any fails.")
+    vf.add_argument("cases", nargs="*", help="case names (default: all)")
+    vf.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
     return p
 
 
@@ -231,15 +237,25 @@ def _study(args) -> int:
 
 
 def _verify_dem(args) -> int:
-    import json
+    from .verify import run_dem_cases
 
     if args.what == "coupling":
-        from .coupling.verify import run_coupling_cases as run_cases
-    else:
-        from .verify import run_dem_cases as run_cases
+        from .coupling.verify import run_coupling_cases
 
-    checks = run_cases(args.cases)
-    if args.json:
+        return _print_checks(run_coupling_cases(args.cases), args.json)
+    return _print_checks(run_dem_cases(args.cases), args.json)
+
+
+def _verify_fluid(args) -> int:
+    from .fluid.verify import run_fluid_cases
+
+    return _print_checks(run_fluid_cases(args.cases), args.json)
+
+
+def _print_checks(checks, as_json: bool) -> int:
+    import json
+
+    if as_json:
         print(json.dumps([c.to_dict() for c in checks]))
     else:
         for c in checks:
@@ -322,6 +338,8 @@ def main(argv=None) -> int:
             return _run(args)
         if args.command == "study":
             return _study(args)
+        if args.command == "verify" and args.what == "fluid":
+            return _verify_fluid(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2
