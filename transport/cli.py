@@ -144,9 +144,26 @@ def _geometry(cfg):
     v = mesh.vertices
     area2 = np.linalg.norm(np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]]), axis=1)
     faces = faces[area2 > 1e-12 * float(np.ptp(v, axis=0).max()) ** 2]  # slivers of the boolean: no contact area
-    mid = build_midsurface(fracture, cell_size=g.cell_size or max(g.spacing, 2e-3))
+    cell = g.cell_size or max(g.spacing, 2e-3)
+    mid = build_midsurface(fracture, cell_size=cell)
     groups = {name: mid.lines[mid.line_group == k] for k, name in enumerate(mid.group_names)}
-    return GeometryArrays(mesh.vertices, faces, mid.points, mid.quads, mid.aperture, mid.mid_offset, groups)
+    fv = None
+    if cfg.fluid.model == "volume":
+        import tempfile
+
+        from roughfrac.io.gmsh import build_tet_mesh, write_msh
+
+        from .fluid.mesh import read_fv_mesh
+
+        step = max(1, int(round(cell / g.spacing))) if not g.walls.startswith("pyramid") else 1
+        coarse = fracture if step == 1 else build_fracture(
+            spec, lambda length, height, aperture, x0, which: getattr(
+                fracture, "main_walls" if which == "main" else "branch_walls").subsampled(step))
+        sys.stderr.write(f"tetrahedral mesh of the fracture (cell size {cell:g} m) ...\n")
+        with tempfile.TemporaryDirectory() as tmp:
+            write_msh(build_tet_mesh(coarse.mesh, cell_size=cell), Path(tmp) / "fracture.msh")
+            fv = read_fv_mesh(Path(tmp) / "fracture.msh")
+    return GeometryArrays(mesh.vertices, faces, mid.points, mid.quads, mid.aperture, mid.mid_offset, groups, fv)
 
 
 def _run(args) -> int:

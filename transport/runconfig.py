@@ -195,12 +195,14 @@ class MeshGeometry:
 @dataclass(frozen=True)
 class FluidConfig:
     """``[fluid]``: viscosity [Pa s], density [kg/m³], and the clean-fluid inlet velocity [m/s] (superficial,
-    over the inlet face) or the clean-fluid rate [m³/s] (one of the two)."""
+    over the inlet face) or the clean-fluid rate [m³/s] (one of the two); ``model``: ``"gap"`` (gap-averaged
+    flow on the mid-surfaces, default) or ``"volume"`` (3-D volume-averaged flow on a tetrahedral mesh)."""
 
     viscosity: float
     density: float
     inlet_velocity: float | None
     rate: float | None
+    model: str = "gap"
 
 
 @dataclass(frozen=True)
@@ -385,15 +387,16 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 
 def _fluid_section(t: _Table) -> FluidConfig:
-    t.allowed = ("viscosity", "density", "inlet_velocity", "rate")
+    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
     q = t.quantity("rate", "rate", None, lo=0)
     if (u is None) == (q is None):
         raise ValueError(f"give one of {t.key('inlet_velocity')} [m/s] or {t.key('rate')} [m³/s, clean fluid]")
+    model = t.choice("model", ("gap", "volume"), "gap")
     t.finish()
-    return FluidConfig(mu, rho, u, q)
+    return FluidConfig(mu, rho, u, q, model)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):

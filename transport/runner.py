@@ -46,6 +46,7 @@ class GeometryArrays:
     mid_aperture: np.ndarray
     mid_offset: np.ndarray
     mid_groups: dict
+    fv_mesh: object = None  # transport.fluid.mesh.FVMesh, for fluid.model = "volume"
 
 
 def _dt(cfg: RunConfig) -> float:
@@ -81,8 +82,22 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
     unit = GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density, bc={"inlet": Velocity(1.0), **outlets})
     unit.solve_steady()
     u_edge = cfg.clean_rate / -unit.flow_rates()["inlet"]
-    fluid = GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
-                    bc={"inlet": Velocity(u_edge), **outlets})
+    if cfg.fluid.model == "volume":
+        from .fluid.solver import FluidSolver
+        from .fluid_models import VolumeModel
+
+        if geo.fv_mesh is None:
+            raise ValueError("fluid.model = 'volume' needs the tetrahedral mesh of the fracture (GeometryArrays.fv_mesh)")
+        # first-order upwind and 4 PISO correctors: stable on the sliver tetrahedra at rough walls (2 correctors
+        # with linear upwind diverged there at the DEM-driven dt); kernel 1.5 grain diameters wide
+        solver = FluidSolver(geo.fv_mesh, cfg.fluid.density, cfg.fluid.viscosity, inlet_flow_rate=cfg.clean_rate,
+                             outlet_pressure=0.0, n_correctors=4, convection="upwind")
+        fluid = VolumeModel(solver, kernel_width=1.5 * min(cfg.diameters))
+    else:
+        from .fluid_models import GapModel
+
+        fluid = GapModel(GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
+                                 bc={"inlet": Velocity(u_edge), **outlets}))
     injector = Injector(cfg.injection.stages, cfg.particles.density)
     return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,
                       rho_f=cfg.fluid.density, mu_f=cfg.fluid.viscosity, n_sub=cfg.run.dem_steps_per_fluid_step,

@@ -16,9 +16,10 @@ The step order, once (STYLE.md principle 6)::
 Outputs are data, not scattered ``if``s: :class:`Every` triggers decide when
 a time-series row, a snapshot and a checkpoint are due.
 
-The fluid model here is the gap-averaged one (:mod:`transport.gap`); its ``p``
-carries no hydrostatic head, so buoyancy ``-rho_f V g`` is applied explicitly
-and only once (model B: the pressure-gradient force is not added).
+The fluid sits behind :mod:`transport.fluid_models` (the gap-averaged model on
+the mid-surfaces, or the 3-D volume-averaged one); neither pressure carries a
+hydrostatic head, so buoyancy ``-rho_f V g`` is applied explicitly and only
+once (the pressure-gradient force of the dynamic pressure is not added yet).
 """
 
 from __future__ import annotations
@@ -28,13 +29,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .coupling.drag import drag_force
 from .coupling.shape import clump_drag_force, clump_shape_factors
 from .dem import DEM, Clumps, TriangleWalls, builtin_template
 from .dem.insertion import FaceInserter
-from .gap.flow import GapFlow
 from .injection import Injector
 from .io.atomic import write_atomic
 from .metrics import FractureLayout
@@ -106,7 +105,7 @@ class Simulation:
     Parameters
     ----------
     dem : DEM (may start with one parked grain; see ``transport.cli``)
-    fluid : GapFlow
+    fluid : GapModel or VolumeModel (``transport.fluid_models``)
     domain : Domain
     injector : Injector
     clean_rate : float [m³/s], clean fluid pumped
@@ -116,7 +115,7 @@ class Simulation:
     min_void_fraction : float, floor of the cell void fraction passed to the fluid (a bed's ~0.4)
     """
 
-    def __init__(self, dem: DEM, fluid: GapFlow, domain: Domain, injector: Injector, *, clean_rate: float,
+    def __init__(self, dem: DEM, fluid, domain: Domain, injector: Injector, *, clean_rate: float,
                  rho_f: float, mu_f: float, n_sub: int, rng: np.random.Generator, min_void_fraction: float = 0.35,
                  inlet_speed: float = 0.0):
         if int(n_sub) != n_sub or n_sub < 1:
@@ -127,9 +126,6 @@ class Simulation:
         self.min_void_fraction = float(min_void_fraction)
         self.inlet_speed = float(inlet_speed)
         self.pending = {"diameter": np.zeros(0), "shape": np.zeros(0, np.int64)}
-        m = fluid.mesh
-        self._tree = cKDTree(m.centre)
-        self._cell_volume = m.area * m.aperture
         self.time = 0.0
         self.exited = {name: 0 for name in domain.outlets}
         self._templates = {}
@@ -142,26 +138,20 @@ class Simulation:
 
     # --------------------------------------------------------------- coupling
 
-    def _locate(self, pos):
-        _, cell = self._tree.query(pos)
-        m = self.fluid.mesh
-        y_hat = np.einsum("ij,ij->i", pos - m.centre[cell], m.normal[cell]) - m.mid_offset[cell]
-        return cell.astype(np.int64), y_hat
-
     def couple(self) -> None:
         """Exchange: void fraction and momentum source to the fluid, drag and buoyancy to the grains."""
         d = self.dem
         g = d.grains()
         n = len(g["mass"])
-        k = self.fluid.mesh.n_cells
+        k = self.fluid.n_cells
         if n == 0:
             self.fluid.set_void_fraction(np.ones(k))
             self.fluid.set_particle_force(np.zeros((k, 3)))
             return
-        cell, y_hat = self._locate(g["position"])
+        cell, y_hat = self.fluid.locate(g["position"])
         vol = 4.0 / 3.0 * np.pi * g["radius"] ** 3
-        solid = np.bincount(cell, weights=vol, minlength=k)
-        alpha = np.clip(1.0 - solid / self._cell_volume, self.min_void_fraction, 1.0)
+        solid = self.fluid.spread(cell, g["position"], vol)
+        alpha = np.clip(1.0 - solid / self.fluid.cell_volume, self.min_void_fraction, 1.0)
         self.fluid.set_void_fraction(alpha)
         u_f = self.fluid.velocity_at(cell, y_hat)
         nf = int(np.sum(d.body < 0))
@@ -175,7 +165,7 @@ class Simulation:
             drag[nf:] = clump_drag_force(2 * g["radius"][nf:], alpha[cell[nf:]], u_f[nf:] - g["velocity"][nf:],
                                          self.rho_f, self.mu_f, phi, phi, phi)
         force = drag - (self.rho_f * vol)[:, None] * d.gravity[None, :]  # + buoyancy (model B)
-        reaction = np.stack([np.bincount(cell, weights=-drag[:, c], minlength=k) for c in range(3)], axis=1)
+        reaction = self.fluid.spread(cell, g["position"], -drag)
         self.fluid.set_particle_force(reaction)
         free = d.body < 0
         d.fext[:] = 0.0
@@ -264,7 +254,7 @@ class Simulation:
         for name, q in self.fluid.flow_rates().items():
             out[f"flow_{name}_m3s"] = q
         # outlets are at p = 0, and p carries no hydrostatic head: the inlet's mean is the pressure drop
-        out["pressure_drop_Pa"] = float(np.mean(self.fluid.boundary_pressure("inlet")))
+        out["pressure_drop_Pa"] = self.fluid.pressure_drop()
         return out
 
     def save_checkpoint(self, folder) -> None:
@@ -272,48 +262,33 @@ class Simulation:
         from pathlib import Path
 
         folder = Path(folder)
+        import pickle
+
         self.dem.save_checkpoint(folder / "dem.npz")
-        state = {k: v for k, v in vars(self.fluid).items()
-                 if isinstance(v, np.ndarray) and not k.startswith(("_matrix", "_factor"))}
-        state["pending_diameter"] = self.pending["diameter"]
-        state["pending_shape"] = self.pending["shape"]
-
-        def write(stream):
-            import io
-
-            buf = io.BytesIO()
-            np.savez(buf, **state)
-            stream.write(buf.getvalue())
-
-        write_atomic(folder / "fluid.npz", write)
-        meta = {"time": self.time, "fluid_time": self.fluid.time, "exited": self.exited,
-                "templates": [list(k) for k in self._templates],
-                "injector": self.injector.state(), "rng": self.rng.bit_generator.state,
-                "direct_residual": self.fluid._direct_residual, "has_force": self.fluid._has_force}
+        state = {"fluid": self.fluid.state(), "pending": self.pending}
+        write_atomic(folder / "fluid.pkl", lambda s: pickle.dump(state, s, protocol=pickle.HIGHEST_PROTOCOL))
+        meta = {"time": self.time, "exited": self.exited, "templates": [list(k) for k in self._templates],
+                "injector": self.injector.state(), "rng": self.rng.bit_generator.state, "fluid_model": self.fluid.name}
         write_atomic(folder / "state.json", lambda s: s.write(json.dumps(meta).encode()))
         # both the uninterrupted and a resumed run refactorise the fluid matrix after a checkpoint
-        self.fluid._factor_key = None
-        self.fluid._factor = None
+        self.fluid.refactor()
 
     def load_checkpoint(self, folder, material, **dem_kw) -> None:
         from pathlib import Path
 
+        import pickle
+
         folder = Path(folder)
-        self.dem = DEM.load_checkpoint(folder / "dem.npz", material, **dem_kw)
-        with np.load(folder / "fluid.npz") as data:
-            for k in data.files:
-                if k.startswith("pending_"):
-                    continue
-                setattr(self.fluid, k, data[k].copy())
-            self.pending = {"diameter": data["pending_diameter"].copy(), "shape": data["pending_shape"].copy()}
         meta = json.loads((folder / "state.json").read_text())
+        if meta["fluid_model"] != self.fluid.name:
+            raise ValueError(f"{folder}: the checkpoint is of a {meta['fluid_model']!r} fluid, the config asks for "
+                             f"{self.fluid.name!r}")
+        self.dem = DEM.load_checkpoint(folder / "dem.npz", material, **dem_kw)
+        with open(folder / "fluid.pkl", "rb") as f:
+            state = pickle.load(f)
+        self.fluid.restore(state["fluid"])
+        self.pending = state["pending"]
         self.time = float(meta["time"])
-        self.fluid.time = float(meta["fluid_time"])
-        self.fluid._direct_residual = float(meta["direct_residual"])
-        self.fluid._has_force = bool(meta["has_force"])
-        self.fluid._factor_key = None
-        self.fluid._factor = None
-        self.fluid._matrix_key = None
         self.exited = {k: int(v) for k, v in meta["exited"].items()}
         self._templates, self._phi = {}, []
         for name, diameter in meta["templates"]:

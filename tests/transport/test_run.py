@@ -101,3 +101,28 @@ def test_run_killed_with_sigkill_resumes_to_the_same_metrics(setup, tmp_path):
     assert (out / "checkpoint" / "latest.json").exists()
     assert main(["run", str(CONFIG), "-o", str(out), "--resume", "--quiet"]) == 0
     assert json.loads((out / "metrics.json").read_text()) == json.loads(json.dumps(full))
+
+
+def test_volume_fluid_model_runs_conserves_mass_and_resumes(tmp_path):
+    # fluid.model = "volume": the 3-D solver on a tetrahedral mesh of the same fracture
+    text = CONFIG.read_text().replace('inlet_velocity = "0.3 m/s"', 'inlet_velocity = "0.3 m/s"\nmodel = "volume"')
+    path = tmp_path / "volume.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    geo = _geometry(cfg)
+    full = run(cfg, geo, tmp_path / "full", progress=False)
+    last = rows(tmp_path / "full")[-1]
+    flows = {k: float(v) for k, v in last.items() if k.startswith("flow_")}
+    assert -flows["flow_inlet_m3s"] == pytest.approx(cfg.clean_rate, rel=0.05)  # grains displace a little fluid
+    assert abs(sum(flows.values())) < 1e-8 * cfg.clean_rate  # continuity of the PISO step
+    run(cfg, geo, tmp_path / "cut", progress=False, duration=0.002)
+    assert run(cfg, geo, tmp_path / "cut", progress=False, resume=True) == full
+    # the kernel spreads each grain's volume and force without losing any
+    from transport.runner import build_simulation
+
+    fluid = build_simulation(cfg, geo).fluid
+    rng = np.random.default_rng(0)
+    pos = fluid.solver.mesh.cell_centre[rng.integers(0, fluid.n_cells, 50)]
+    cells, _ = fluid.locate(pos)
+    vals = rng.normal(size=(50, 3))
+    assert np.allclose(fluid.spread(cells, pos, vals).sum(axis=0), vals.sum(axis=0), rtol=1e-12, atol=1e-12)
