@@ -77,7 +77,7 @@ def main(argv=None):
           "smooth | gap / 3-D (roughness effect) |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for w in args.apertures:
-        q = H * w * 0.01  # mean speed 1 cm/s: Re << 1
+        q = H * w * 1e-4  # mean speed 0.1 mm/s: Re = rho U w / mu <= 0.2
         for rms in args.rms:
             base = None
             for jrc in args.jrc:
