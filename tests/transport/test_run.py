@@ -126,3 +126,24 @@ def test_volume_fluid_model_runs_conserves_mass_and_resumes(tmp_path):
     cells, _ = fluid.locate(pos)
     vals = rng.normal(size=(50, 3))
     assert np.allclose(fluid.spread(cells, pos, vals).sum(axis=0), vals.sum(axis=0), rtol=1e-12, atol=1e-12)
+
+
+def test_same_metrics_at_one_and_two_threads(setup, tmp_path, monkeypatch):
+    # the DEM kernels parallel even for this tiny run (SERIAL_BELOW = 0); one writer per slot makes
+    # the result independent of the thread count
+    import numba
+
+    import transport.dem.engine as engine
+
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs 2 threads")
+    cfg, geo = setup
+    monkeypatch.setattr(engine, "SERIAL_BELOW", 0)
+    out = []
+    for threads in (1, 2):
+        numba.set_num_threads(threads)
+        try:
+            out.append(run(cfg, geo, tmp_path / f"t{threads}", progress=False, duration=0.002))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert out[0] == out[1]
