@@ -128,3 +128,22 @@ def test_a_domain_that_does_not_close_is_refused():
     m = material()
     with pytest.raises(ValueError, match="do not close the domain: 24 edges"):
         DEM([[0, 0, 1e-3]], [[0, 0, 0]], [[0, 0, 0]], [R], m, None, 1e-6, mesh=grid_plane(), domain=grid_plane())
+
+
+def test_mesh_contact_slots_grow_in_a_fine_pit():
+    # a sphere in a shallow conical pit of 16 triangles touches all 16 faces: more than the 8 slots a
+    # grain starts with, so the slots grow (and the 16 pushes add up to a vertical force only)
+    m = material()
+    k = 16
+    ang = 2 * np.pi * np.arange(k) / k
+    slope = np.tan(np.radians(10))
+    ring = np.column_stack([2e-3 * np.cos(ang), 2e-3 * np.sin(ang), np.full(k, 2e-3 * slope)])
+    v = np.vstack([[0, 0, 0], ring])
+    f = np.array([[0, 1 + i, 1 + (i + 1) % k] for i in range(k)])
+    pit = TriangleWalls(v, f)
+    z = (R - 1e-6) / np.cos(np.radians(10))  # centre height at which the cone is R - 1e-6 away
+    d = DEM([[0, 0, z]], [[0, 0, 0]], [[0, 0, 0]], [R], m, None, 0.02 * rayleigh_time(R, m), gravity=(0, 0, 0),
+            mesh=pit)
+    assert d.run(1).mesh_contacts == k
+    assert d.mkey.shape[1] >= k
+    assert abs(d.fadd[0, 0]) < 1e-12 * d.fadd[0, 2] and d.fadd[0, 2] > 0

@@ -127,7 +127,8 @@ class DEM:
     """
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
-    MESH_SLOTS = 8  # mesh contacts one sphere may have at once
+    MESH_SLOTS = 8  # mesh contacts one sphere may have at once (grows on overflow, up to MAX_MESH_SLOTS)
+    MAX_MESH_SLOTS = 48
 
     def __init__(self, position, velocity, omega, radius, material: Material, walls: PlaneWalls | None, dt: float,
                  *, mesh: TriangleWalls | None = None, clumps: Clumps | None = None,
@@ -404,15 +405,16 @@ class DEM:
         mc = 0
         if self.mesh is not None:
             m = self.mesh
-            mc, over = MK.mesh_wall_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.tstart,
-                                           self.tlist, m.vertices, m.faces, m.tri_edges, m.edge_vertices,
-                                           m.face_points, m.face_normals,
-                                           self.mkey, self.mhist, self.mnorm, self._mkey_new, self._mhist_new,
-                                           self._mnorm_new, self._mgap, self.fadd, self.tadd, self.fext, self.text,
-                                           y_star, g_star, beta, mu, mu_r, roll, self.dt)
-            if over:
-                raise BlowUpError(f"{over} mesh contacts beyond the {self.MESH_SLOTS} slots of a grain: grains "
-                                  "are jammed into a mesh corner (dt too large or the mesh finer than the grains)")
+            while True:
+                mc, over = MK.mesh_wall_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.tstart,
+                                               self.tlist, m.vertices, m.faces, m.tri_edges, m.edge_vertices,
+                                               m.face_points, m.face_normals, self.mkey, self.mhist, self.mnorm,
+                                               self._mkey_new, self._mhist_new, self._mnorm_new, self._mgap,
+                                               self.fadd, self.tadd, self.fext, self.text,
+                                               y_star, g_star, beta, mu, mu_r, roll, self.dt)
+                if not over:
+                    break
+                self._grow_mesh_slots(over)  # the pass only read the old slots: redo it with room
             self.mkey, self._mkey_new = self._mkey_new, self.mkey
             self.mhist, self._mhist_new = self._mhist_new, self.mhist
             self.mnorm, self._mnorm_new = self._mnorm_new, self.mnorm
@@ -430,6 +432,24 @@ class DEM:
         if half == 1.0:
             far += self._drift_walls()
         return int(pc), int(wc), int(mc), far > 0
+
+    def _grow_mesh_slots(self, over: int) -> None:
+        """Double the mesh-contact slots per grain (a grain in a finely meshed pit touches many faces)."""
+        s = self.mkey.shape[1]
+        if 2 * s > self.MAX_MESH_SLOTS:
+            raise BlowUpError(f"{over} mesh contacts beyond the {s} slots of a grain (the most is "
+                              f"{self.MAX_MESH_SLOTS}): grains are jammed into a mesh corner (dt too large, or the "
+                              "mesh much finer than the grains)")
+        n = self.n
+        for name, fill in (("mkey", -1), ("mhist", 0.0), ("mnorm", 0.0)):
+            old = getattr(self, name)
+            new = np.full((n, 2 * s) + old.shape[2:], fill, dtype=old.dtype)
+            new[:, :s] = old
+            setattr(self, name, new)
+        self._mkey_new = np.full_like(self.mkey, -1)
+        self._mhist_new = np.zeros_like(self.mhist)
+        self._mnorm_new = np.zeros_like(self.mnorm)
+        self._mgap = np.zeros(self.mkey.shape)
 
     def _clump_step(self, half: float, move: bool) -> int:
         return CK.clump_step(self.pos, self.vel, self.omega, self.force, self.torque, self.bstart, self.bmember,
