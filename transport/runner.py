@@ -236,6 +236,7 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             trig.next_time = meta["next"][key]
     n_steps = int(round(end / sim.dt))
     t_wall0, t_sim0 = time.perf_counter(), sim.time
+    last_shown = 0.0
     step = int(round(sim.time / sim.dt))
     while step < n_steps:
         sim.step()
@@ -262,8 +263,9 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             for old in ck.iterdir():
                 if old.is_dir() and old.name != folder:
                     shutil.rmtree(old)
-        if progress and step % 50 == 0:
+        if progress and time.perf_counter() - last_shown > 1.0:  # at most once a second
             _progress(sim, end, t_wall0, t_sim0)
+            last_shown = time.perf_counter()
     if progress:
         _progress(sim, end, t_wall0, t_sim0)
         sys.stderr.write("\n")
