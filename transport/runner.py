@@ -107,7 +107,7 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
 def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -> None:
     done = sim.time / duration
     rate = (sim.time - t_sim0) / max(time.perf_counter() - t_wall0, 1e-9)
-    eta = (duration - sim.time) / rate if rate > 0 else float("inf")
+    eta = max(duration - sim.time, 0.0) / rate if rate > 0 else float("inf")
     bar = "#" * int(30 * done) + "-" * (30 - int(30 * done))
     sys.stderr.write(f"\r[{bar}] t = {sim.time:.3f}/{duration:g} s  grains {sim.dem.n_grains}  "
                      f"ETA {eta / 60:.1f} min ")
