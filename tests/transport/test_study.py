@@ -39,3 +39,10 @@ def test_two_run_study_writes_one_row_per_run(tmp_path):
         assert int(r["inserted"]) == int(r["present"]) + sum(int(v) for k, v in r.items() if k.startswith("exited_"))
     assert (out / "summary.csv").exists() and (out / "study.png").exists()
     assert main(["study", str(CONFIG), "--sweep", "angle=60", "-o", str(out)]) == 2  # not overwritten
+
+
+def test_process_pool_gives_the_serial_table(tmp_path):
+    args = [str(CONFIG), "--sweep", "angle=60,90", "--duration", "0.001"]
+    assert main(["study", *args, "-o", str(tmp_path / "serial")]) == 0
+    assert main(["study", *args, "-o", str(tmp_path / "pool"), "--workers", "2"]) == 0
+    assert (tmp_path / "serial" / "study.csv").read_text() == (tmp_path / "pool" / "study.csv").read_text()
