@@ -232,9 +232,11 @@ def _study(args) -> int:
         client = Client(args.scheduler)
         results = client.gather(client.map(_study_run, jobs))
     elif args.workers > 1:
+        import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
-        with ProcessPoolExecutor(max_workers=args.workers) as pool:
+        # spawn, not fork: a forked child of a process whose OpenMP threads already ran can hang or die
+        with ProcessPoolExecutor(max_workers=args.workers, mp_context=multiprocessing.get_context("spawn")) as pool:
             results = []
             for k, r in enumerate(pool.map(_study_run, jobs)):
                 results.append(r)
