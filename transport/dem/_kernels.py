@@ -407,12 +407,22 @@ def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, wall_v, whi
             wtouch[i, w] = 0
         return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     wtouch[i, w] = 1
+    fx, fy, fz, tx, ty, tz = sphere_plane_contact(
+        i, nx_, ny_, nz_, delta, d, vel[i, 0] - wall_v[w, 0], vel[i, 1] - wall_v[w, 1], vel[i, 2] - wall_v[w, 2],
+        omega, radius, mass, whist[i], w, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+    return 1, fx, fy, fz, tx, ty, tz
+
+
+@njit(cache=True, inline="always")
+def sphere_plane_contact(i, nx_, ny_, nz_, delta, d, ux, uy, uz, omega, radius, mass, h, k,
+                         y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """Hertz–Mindlin contact of sphere i with a plane (a planar wall, or a mesh face, edge or vertex):
+    unit normal ``n`` towards the sphere, overlap ``delta``, centre distance ``d``, sphere velocity
+    relative to the wall ``u``; history in ``h[k]``. Returns (F xyz, T xyz) on the sphere
+    (``R* = r``, ``m* = m``; SJKR cohesion when ``k_coh > 0``)."""
     r_eff = radius[i]
     m_eff = mass[i]
     ci = radius[i] - 0.5 * delta
-    ux = vel[i, 0] - wall_v[w, 0]
-    uy = vel[i, 1] - wall_v[w, 1]
-    uz = vel[i, 2] - wall_v[w, 2]
     vn = ux * nx_ + uy * ny_ + uz * nz_
     wrx, wry, wrz = ci * omega[i, 0], ci * omega[i, 1], ci * omega[i, 2]
     vtx = ux - vn * nx_ - (wry * nz_ - wrz * ny_)
@@ -423,18 +433,17 @@ def _wall_force(i, w, pos, vel, omega, radius, mass, wall_p, wall_n, wall_v, whi
     fn_abs = abs(fn)
     if k_coh > 0.0:
         fn -= sjkr_cohesion(d, radius[i], 0.0, k_coh)
-    h = whist[i]
-    ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, h, w, 0, s_t, gamma_t, mu, fn_abs, dt)
+    ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, h, k, 0, s_t, gamma_t, mu, fn_abs, dt)
     tx = -ci * (ny_ * ftz - nz_ * fty)
     ty = -ci * (nz_ * ftx - nx_ * ftz)
     tz = -ci * (nx_ * fty - ny_ * ftx)
     if roll_model != ROLL_OFF:
-        mrx, mry, mrz = _rolling(omega[i, 0], omega[i, 1], omega[i, 2], nx_, ny_, nz_, h, w, 3,
+        mrx, mry, mrz = _rolling(omega[i, 0], omega[i, 1], omega[i, 2], nx_, ny_, nz_, h, k, 3,
                                  roll_model, mu_r, r_eff, k_n, delta, s_t, fn_abs, dt)
         tx += mrx
         ty += mry
         tz += mrz
-    return 1, fn * nx_ + ftx, fn * ny_ + fty, fn * nz_ + ftz, tx, ty, tz
+    return fn * nx_ + ftx, fn * ny_ + fty, fn * nz_ + ftz, tx, ty, tz
 
 
 @njit(cache=True, parallel=True)

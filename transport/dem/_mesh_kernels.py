@@ -26,8 +26,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from ._kernels import _rolling, _tangential
-from .contact import hertz_mindlin
+from ._kernels import sphere_plane_contact
 
 FACE, EDGE, VERTEX = 0, 1, 2
 INHERIT_COS = 0.9
@@ -167,7 +166,7 @@ def _accepted(i, key, slots_key, n_acc):
 @njit(cache=True, parallel=True)
 def mesh_wall_forces(pos, vel, omega, radius, mass, tstart, tlist, vertices, faces, tri_edges, edge_v, tri_p, tri_n,
                      old_key, old_hist, old_norm, new_key, new_hist, new_norm, gap, fadd, tadd, fext, text,
-                     y_star, g_star, beta, mu, mu_r, roll_model, dt):
+                     y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
     """Contacts of every grain with its nearby triangles; ``fadd = fext + F_mesh`` (same for torque).
 
     ``tri_p``, ``tri_n`` (n_faces, 3): a vertex and the unit normal of each triangle.
@@ -287,31 +286,13 @@ def mesh_wall_forces(pos, vel, omega, radius, mass, tstart, tlist, vertices, fac
                 new_hist[i, s, c] = old_hist[i, pick, c] if pick >= 0 else 0.0
         # forces of the accepted contacts
         for s in range(n_acc):
-            nx_, ny_, nz_ = new_norm[i, s, 0], new_norm[i, s, 1], new_norm[i, s, 2]
-            delta = ri - gap[i, s]
-            ci = ri - 0.5 * delta
-            vn = vel[i, 0] * nx_ + vel[i, 1] * ny_ + vel[i, 2] * nz_
-            wrx, wry, wrz = ci * omega[i, 0], ci * omega[i, 1], ci * omega[i, 2]
-            vtx = vel[i, 0] - vn * nx_ - (wry * nz_ - wrz * ny_)
-            vty = vel[i, 1] - vn * ny_ - (wrz * nx_ - wrx * nz_)
-            vtz = vel[i, 2] - vn * nz_ - (wrx * ny_ - wry * nx_)
-            k_n, s_t, gamma_n, gamma_t = hertz_mindlin(delta, ri, mass[i], y_star, g_star, beta)
-            fn = k_n * delta - gamma_n * vn
-            fn_abs = abs(fn)
-            h = new_hist[i]
-            ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, h, s, 0, s_t, gamma_t, mu, fn_abs, dt)
-            tx = -ci * (ny_ * ftz - nz_ * fty)
-            ty = -ci * (nz_ * ftx - nx_ * ftz)
-            tz = -ci * (nx_ * fty - ny_ * ftx)
-            if roll_model != 0:
-                mrx, mry, mrz = _rolling(omega[i, 0], omega[i, 1], omega[i, 2], nx_, ny_, nz_, h, s, 3,
-                                         roll_model, mu_r, ri, k_n, delta, s_t, fn_abs, dt)
-                tx += mrx
-                ty += mry
-                tz += mrz
-            fadd[i, 0] += fn * nx_ + ftx
-            fadd[i, 1] += fn * ny_ + fty
-            fadd[i, 2] += fn * nz_ + ftz
+            fx, fy, fz, tx, ty, tz = sphere_plane_contact(
+                i, new_norm[i, s, 0], new_norm[i, s, 1], new_norm[i, s, 2], ri - gap[i, s], gap[i, s],
+                vel[i, 0], vel[i, 1], vel[i, 2], omega, radius, mass, new_hist[i], s,
+                y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+            fadd[i, 0] += fx
+            fadd[i, 1] += fy
+            fadd[i, 2] += fz
             tadd[i, 0] += tx
             tadd[i, 1] += ty
             tadd[i, 2] += tz

@@ -411,7 +411,7 @@ class DEM:
                                                m.face_points, m.face_normals, self.mkey, self.mhist, self.mnorm,
                                                self._mkey_new, self._mhist_new, self._mnorm_new, self._mgap,
                                                self.fadd, self.tadd, self.fext, self.text,
-                                               y_star, g_star, beta, mu, mu_r, roll, self.dt)
+                                               y_star, g_star, beta, mu, mu_r, roll, k_coh, self.dt)
                 if not over:
                     break
                 self._grow_mesh_slots(over)  # the pass only read the old slots: redo it with room
