@@ -27,6 +27,13 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see --help)\n")
 
 
+_VERIFY = {
+    "dem": ("DEM contact mechanics against analytic results", "impacts, rolling, energy, mesh walls, clumps"),
+    "fluid": ("fluid solver against analytic flows", "Poiseuille, cubic law, continuity, junction split, start-up"),
+    "coupling": ("particle-fluid forces, one-way", "terminal velocities of spheres and clumps, spin-down"),
+}
+
+
 def _parser() -> argparse.ArgumentParser:
     p = _Parser(prog="transport", description="CFD-DEM proppant transport in rough fractures "
                 "(in development: the DEM engine and its benchmark so far).")
@@ -49,17 +56,12 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--vtk", default=None, help="write the final state as a VTK .vtu snapshot (ParaView)")
     v = sub.add_parser("verify", help="validation cases with expected values and tolerances")
     vsub = v.add_subparsers(dest="what", parser_class=_Parser, required=True)
-    vd = vsub.add_parser("dem", help="DEM contact mechanics against analytic results",
-                         description="Run the DEM validation cases (all by default) and print measured, expected, "
-                         "tolerance and ok for each; exit 1 if any fails.")
-    vd.add_argument("cases", nargs="*", help="case names (default: all)")
-    vd.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
-    vc = vsub.add_parser("coupling", help="particle-fluid forces: one-way terminal velocities, spin-down",
-                         description="Run the coupling validation cases (all by default): a sphere or clump settling "
-                         "in quiescent fluid through the DEM against its drag law's terminal velocity, a spinning "
-                         "sphere's Stokes spin-down; exit 1 if any fails.")
-    vc.add_argument("cases", nargs="*", help="case names (default: all)")
-    vc.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
+    for what, (summary, cases) in _VERIFY.items():
+        vp = vsub.add_parser(what, help=summary, description=f"Run the {what} validation cases ({cases}; all by "
+                             "default) and print measured, expected, tolerance and ok for each; exit 1 if any fails.")
+        vp.add_argument("cases", nargs="*", help="case names (default: all)")
+        vp.add_argument("--json", action="store_true",
+                        help="print a JSON list of {case, measured, expected, tolerance, ok}")
     r = sub.add_parser("run", help="run a config (TOML): inject, carry, deposit; writes a run folder",
                        description="Build the fracture of CONFIG.toml (with roughfrac), inject proppant into the "
                        "gap-averaged flow and run the coupled DEM; writes RUN_DIR/ (config copy, timeseries.csv, "
@@ -94,11 +96,6 @@ def _parser() -> argparse.ArgumentParser:
     dr.add_argument("config", help="run configuration, .toml")
     dr.add_argument("--cells", type=int, default=None, help="fluid cells, to report cell-steps (default: not reported)")
     dr.add_argument("--json", action="store_true", help="print the estimate as one JSON object")
-    vf = vsub.add_parser("fluid", help="fluid solver against analytic flows (Poiseuille, cubic law, junction split)",
-                         description="Run the fluid validation cases (all by default) and print measured, expected, "
-                         "tolerance and ok for each; exit 1 if any fails.")
-    vf.add_argument("cases", nargs="*", help="case names (default: all)")
-    vf.add_argument("--json", action="store_true", help="print a JSON list of {case, measured, expected, tolerance, ok}")
     return p
 
 
@@ -255,20 +252,13 @@ def _study(args) -> int:
     return 0
 
 
-def _verify_dem(args) -> int:
-    from .verify import run_dem_cases
+def _verify(args) -> int:
+    import importlib
 
-    if args.what == "coupling":
-        from .coupling.verify import run_coupling_cases
-
-        return _print_checks(run_coupling_cases(args.cases), args.json)
-    return _print_checks(run_dem_cases(args.cases), args.json)
-
-
-def _verify_fluid(args) -> int:
-    from .fluid.verify import run_fluid_cases
-
-    return _print_checks(run_fluid_cases(args.cases), args.json)
+    module, function = {"dem": ("transport.verify", "run_dem_cases"),
+                        "fluid": ("transport.fluid.verify", "run_fluid_cases"),
+                        "coupling": ("transport.coupling.verify", "run_coupling_cases")}[args.what]
+    return _print_checks(getattr(importlib.import_module(module), function)(args.cases), args.json)
 
 
 def _print_checks(checks, as_json: bool) -> int:
@@ -349,16 +339,14 @@ def main(argv=None) -> int:
     try:
         if args.command == "bench" and args.bench == "slot-settle":
             return _bench_slot_settle(args)
-        if args.command == "verify" and args.what in ("dem", "coupling"):
-            return _verify_dem(args)
+        if args.command == "verify":
+            return _verify(args)
         if args.command == "dry-run":
             return _dry_run(args)
         if args.command == "run":
             return _run(args)
         if args.command == "study":
             return _study(args)
-        if args.command == "verify" and args.what == "fluid":
-            return _verify_fluid(args)
     except (ValueError, TypeError, FileNotFoundError, OSError, FloatingPointError) as exc:
         print(f"transport {args.command}: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return 2

@@ -16,7 +16,7 @@ from .dem import DEM, Clumps, PlaneWalls, TriangleWalls, box_walls, clump_templa
 from .dem._clump_kernels import body_omega
 from .dem.contact import hertz_contact_time
 
-__all__ = ["Check", "DEM_CASES", "run_dem_cases"]
+__all__ = ["Check", "DEM_CASES", "run_cases", "run_dem_cases"]
 
 R = 3e-4  # m: the benchmark grain (0.6 mm)
 RHO = 2650.0
@@ -176,10 +176,15 @@ DEM_CASES = {
 }
 
 
+def run_cases(cases: dict, names=None) -> list[Check]:
+    """Run the named cases of a case table (all by default); an unknown name is refused with the list."""
+    names = list(cases) if not names else list(names)
+    unknown = [n for n in names if n not in cases]
+    if unknown:
+        raise ValueError(f"unknown case(s) {unknown}; cases are {list(cases)}")
+    return [cases[n]() for n in names]
+
+
 def run_dem_cases(names=None) -> list[Check]:
     """Run the named DEM cases (all by default)."""
-    names = list(DEM_CASES) if not names else list(names)
-    unknown = [n for n in names if n not in DEM_CASES]
-    if unknown:
-        raise ValueError(f"unknown case(s) {unknown}; cases are {list(DEM_CASES)}")
-    return [DEM_CASES[n]() for n in names]
+    return run_cases(DEM_CASES, names)

@@ -15,13 +15,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 from scipy.optimize import brentq
 
 from ..config import Material
 from ..dem import DEM, Clumps, builtin_template
-from ..verify import Check
+from ..verify import Check, run_cases
 from .drag import cd_dallavalle, drag_coefficients
 from .lift import rotational_drag_torque
 from .shape import cd_holzer_sommerfeld, clump_drag_force, clump_shape_factors
@@ -108,14 +107,6 @@ COUPLING_CASES = {
 
 
 def run_coupling_cases(names=None) -> list[Check]:
-    """Run the named cases (all by default) on one numba thread (one grain: threads only cost)."""
-    names = list(COUPLING_CASES) if not names else list(names)
-    unknown = [n for n in names if n not in COUPLING_CASES]
-    if unknown:
-        raise ValueError(f"unknown case(s) {unknown}; cases are {list(COUPLING_CASES)}")
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        return [COUPLING_CASES[n]() for n in names]
-    finally:
-        numba.set_num_threads(threads)
+    """Run the named cases (all by default); one-grain DEMs run on one thread by themselves
+    (``transport.dem.engine.SERIAL_BELOW``)."""
+    return run_cases(COUPLING_CASES, names)

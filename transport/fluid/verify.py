@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..verify import Check
+from ..verify import Check, run_cases
 from .blocks import junction_mesh, slot_mesh
 from .solver import FluidSolver
 
@@ -180,8 +180,4 @@ FLUID_CASES = {
 
 def run_fluid_cases(names=None) -> list[Check]:
     """Run the named fluid cases (all by default)."""
-    names = list(FLUID_CASES) if not names else list(names)
-    unknown = [n for n in names if n not in FLUID_CASES]
-    if unknown:
-        raise ValueError(f"unknown case(s) {unknown}; cases are {list(FLUID_CASES)}")
-    return [FLUID_CASES[n]() for n in names]
+    return run_cases(FLUID_CASES, names)
