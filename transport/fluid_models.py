@@ -80,26 +80,15 @@ class GapModel:
         self.flow.write_vtu(path)
 
     def state(self) -> dict:
-        f = self.flow
-        arrays = {k: v for k, v in vars(f).items() if isinstance(v, np.ndarray)
-                  and not k.startswith(("_matrix", "_factor"))}
-        return {"arrays": arrays, "time": f.time, "direct_residual": f._direct_residual, "has_force": f._has_force}
+        return self.flow.state()
 
     def restore(self, state: dict) -> None:
-        f = self.flow
-        for k, v in state["arrays"].items():
-            setattr(f, k, v.copy())
-        f.time = float(state["time"])
-        f._direct_residual = float(state["direct_residual"])
-        f._has_force = bool(state["has_force"])
-        self.refactor()
-        f._matrix_key = None
+        self.flow.restore(state)
 
     def refactor(self) -> None:
         """Drop the cached factorisation: the next solve factorises afresh (done at every checkpoint,
         so a resumed run and an uninterrupted one solve alike)."""
-        self.flow._factor_key = None
-        self.flow._factor = None
+        self.flow.drop_factorisation()
 
 
 class VolumeModel:

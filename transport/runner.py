@@ -9,8 +9,6 @@ as arrays (``transport.cli`` builds it with roughfrac at the edge).
 
 from __future__ import annotations
 
-import csv
-import io
 import json
 import shutil
 import sys
@@ -27,6 +25,7 @@ from .gap.flow import GapFlow, Pressure, Velocity
 from .gap.mesh import GapMesh
 from .injection import Injector
 from .io.atomic import write_atomic
+from .io.table import write_csv
 from .io.vtk import write_particles_vtu
 from .metrics import deposition
 from .runconfig import RunConfig
@@ -64,9 +63,7 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
     dt = _dt(cfg)
     material = cfg.particles.material
     dem = DEM(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), material, None, dt,
-              mesh=walls, min_radius=r_min, skin=0.5 * r_min)
-    dem._r_max = max(dem._r_max, r_max)
-    dem._bin_mesh()
+              mesh=walls, min_radius=r_min, max_radius=r_max, skin=0.5 * r_min)
     # the inlet slab: x in [0, depth], between the walls' innermost points there
     depth = 4 * r_max
     near = geo.wall_vertices[geo.wall_vertices[:, 0] <= depth + 1e-12]
@@ -112,17 +109,6 @@ def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -
     sys.stderr.write(f"\r[{bar}] t = {sim.time:.3f}/{duration:g} s  grains {sim.dem.n_grains}  "
                      f"ETA {eta / 60:.1f} min ")
     sys.stderr.flush()
-
-
-def _write_csv(path: Path, rows: list) -> None:
-    def write(stream):
-        text = io.StringIO()
-        w = csv.DictWriter(text, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-        stream.write(text.getvalue().encode())
-
-    write_atomic(path, write)
 
 
 def _deposition(sim: Simulation, cfg: RunConfig):
@@ -244,13 +230,13 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
         t = sim.time
         if rows_every.due(t):
             rows.append(sim.row())
-            _write_csv(run_dir / "timeseries.csv", rows)  # readable while the run goes on
+            write_csv(run_dir / "timeseries.csv", rows)  # readable while the run goes on
         if snap_every.due(t):
             tag = f"{step:08d}"
             write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
             sim.fluid.write_vtu(run_dir / "snapshots" / f"fluid_{tag}.vtu")
             dep_rows.append(_deposition_row(sim, cfg))
-            _write_csv(run_dir / "deposition.csv", dep_rows)
+            write_csv(run_dir / "deposition.csv", dep_rows)
         if ck_every.due(t):
             # a complete new folder, then the pointer to it (atomic), then the old folders go: a run
             # killed at any moment leaves a consistent checkpoint
@@ -271,10 +257,10 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
         sys.stderr.write("\n")
     if not rows or rows[-1]["time_s"] != sim.time:
         rows.append(sim.row())
-    _write_csv(run_dir / "timeseries.csv", rows)
+    write_csv(run_dir / "timeseries.csv", rows)
     if not dep_rows or dep_rows[-1]["time_s"] != sim.time:
         dep_rows.append(_deposition_row(sim, cfg))
-    _write_csv(run_dir / "deposition.csv", dep_rows)
+    write_csv(run_dir / "deposition.csv", dep_rows)
     metrics = _metrics(sim, cfg)
     metrics["dt_dem_s"] = sim.dem.dt
     metrics["rayleigh_time_s"] = rayleigh_time(min(cfg.diameters) / 2, cfg.particles.material)

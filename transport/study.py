@@ -13,8 +13,6 @@ deviation over the seeds of each grid point) and ``study.png``.
 from __future__ import annotations
 
 import copy
-import csv
-import io
 import itertools
 import json
 import tomllib
@@ -24,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from .io.atomic import write_atomic
+from .io.table import write_csv
 from .runconfig import RunConfig, parse_config
 
 __all__ = ["ALIASES", "StudyPoint", "parse_sweep", "study_points", "scalar_metrics", "write_tables"]
@@ -128,19 +127,6 @@ def scalar_metrics(metrics: dict) -> dict:
     return row
 
 
-def _csv(path: Path, rows: list) -> None:
-    fields = list(dict.fromkeys(k for r in rows for k in r))
-
-    def write(stream):
-        text = io.StringIO()
-        w = csv.DictWriter(text, fieldnames=fields)
-        w.writeheader()
-        w.writerows(rows)
-        stream.write(text.getvalue().encode())
-
-    write_atomic(path, write)
-
-
 def write_tables(folder, points: list, results: list) -> tuple[list, list]:
     """``study.csv`` (one row per run) and ``summary.csv`` (mean, std over seeds); returns both row lists."""
     folder = Path(folder)
@@ -150,7 +136,7 @@ def write_tables(folder, points: list, results: list) -> tuple[list, list]:
         row.update({k.split(".")[-1]: v for k, v in p.values.items()})
         row.update(scalar_metrics(m))
         rows.append(row)
-    _csv(folder / "study.csv", rows)
+    write_csv(folder / "study.csv", rows)
     keys = [k.split(".")[-1] for k in (points[0].values if points else {})]
     groups: dict = {}
     for r in rows:
@@ -166,7 +152,7 @@ def write_tables(folder, points: list, results: list) -> tuple[list, list]:
             out[f"{col}_mean"] = float(np.mean(vals))
             out[f"{col}_std"] = float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0
         summary.append(out)
-    _csv(folder / "summary.csv", summary)
+    write_csv(folder / "summary.csv", summary)
     write_atomic(folder / "study.json", lambda s: s.write(json.dumps({"runs": rows}, indent=1).encode()))
     return rows, summary
 

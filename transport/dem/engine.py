@@ -124,6 +124,9 @@ class DEM:
     min_radius : float [m], optional
         The smallest grain the DEM will hold (needed to start without grains: it sets the dt
         check, the skin and the cells; grains inserted later are checked against it).
+    max_radius : float [m], optional
+        The largest grain it will hold (sizes the cells and the mesh bins up front; a larger grain
+        inserted later re-bins the mesh).
     """
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
@@ -134,7 +137,8 @@ class DEM:
                  *, mesh: TriangleWalls | None = None, clumps: Clumps | None = None,
                  periodic: PeriodicBox | None = None, servo: ServoWall | None = None,
                  domain: TriangleWalls | None = None, skin: float | None = None,
-                 gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2, min_radius: float | None = None):
+                 gravity=(0.0, 0.0, -9.81), max_dt_fraction: float = 0.2, min_radius: float | None = None,
+                 max_radius: float | None = None):
         if not isinstance(material, Material):
             raise TypeError(f"material must be a Material, got {type(material).__name__}")
         walls = PlaneWalls.none() if walls is None else walls
@@ -175,6 +179,10 @@ class DEM:
             if not min_radius > 0:
                 raise ValueError(f"min_radius = {min_radius!r} must be > 0 [m]")
             r_all = np.append(r_all, float(min_radius))
+        if max_radius is not None:
+            if not max_radius > 0:
+                raise ValueError(f"max_radius = {max_radius!r} must be > 0 [m]")
+            r_all = np.append(r_all, float(max_radius))
         r_min = float(r_all.min())
         t_r = rayleigh_time(r_min, material)
         limit = stability_limit(r_min, material, MAX_OVERLAP_FRACTION)

@@ -472,6 +472,31 @@ class GapFlow:
         self.time += dt
         return StepInfo(float(dt), float(courant), float(np.max(np.abs(self._residual))))
 
+    # ------------------------------------------------------------------ checkpoints
+    def state(self) -> dict:
+        """Everything a resumed run needs to repeat this one bit for bit (arrays and numbers; the cached
+        factorisation is not part of it: call :meth:`drop_factorisation` at the same moment in the
+        uninterrupted run)."""
+        arrays = {k: v.copy() for k, v in vars(self).items()
+                  if isinstance(v, np.ndarray) and not k.startswith(("_matrix", "_factor"))}
+        return {"arrays": arrays, "time": self.time, "direct_residual": self._direct_residual,
+                "has_force": self._has_force}
+
+    def restore(self, state: dict) -> None:
+        """Load a :meth:`state` (same mesh and boundary conditions)."""
+        for k, v in state["arrays"].items():
+            setattr(self, k, v.copy())
+        self.time = float(state["time"])
+        self._direct_residual = float(state["direct_residual"])
+        self._has_force = bool(state["has_force"])
+        self.drop_factorisation()
+        self._matrix_key = None
+
+    def drop_factorisation(self) -> None:
+        """Forget the cached LU factorisation: the next solve factorises afresh."""
+        self._factor_key = None
+        self._factor = None
+
     # ------------------------------------------------------------------ outputs
     def flow_rates(self) -> dict:
         """Net outflow [m³/s] through every line group with a boundary condition (an inlet's is negative)."""
