@@ -23,8 +23,10 @@ def test_random_fill_is_inside_and_non_overlapping():
     p = random_fill(lo, hi, r, rng=rng)
     assert np.all(p - r[:, None] >= lo) and np.all(p + r[:, None] <= hi)
     assert no_overlap(p, r)
-    again = random_fill(lo, hi, r, rng=np.random.default_rng(0).__class__(np.random.PCG64(0)))
-    assert again.shape == p.shape
+    # the same seed places the same grains
+    a = random_fill(lo, hi, r, rng=np.random.default_rng(9))
+    b = random_fill(lo, hi, r, rng=np.random.default_rng(9))
+    assert np.array_equal(a, b) and not np.array_equal(a, p)
 
 
 def test_random_fill_refuses_a_fraction_it_cannot_reach():

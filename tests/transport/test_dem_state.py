@@ -79,7 +79,7 @@ def test_ledger_balances_through_insertion_and_removal():
         d.insert_clumps(Clumps([t], [0], [[1.5e-3 + 1e-3 * k, 2e-3, 8.0e-3]]))  # clear of each other
         removed = d.remove_in_box([0, 0, 0], [6e-3, 4e-3, 1.0e-3], name="bottom")
         assert d.ledger.inserted == d.n_grains + d.ledger.n_removed
-        assert removed >= 0
+        assert d.ledger.removed.get("bottom", 0) >= removed  # the ledger counts what went out
     assert d.ledger.inserted == 40 + 20 + 8  # spheres and clumps at the start, 4 + 4 inserted
     assert d.ledger.removed.get("bottom", 0) > 0  # the settled bottom layer went out
     g = d.grains()
