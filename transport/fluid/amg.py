@@ -1,9 +1,14 @@
 """The AMG preconditioner of the pressure equation, rebuilt on a fixed step schedule.
 
-Classical (Ruge–Stüben) AMG from pyamg with one forward Gauss–Seidel sweep before
-and one backward sweep after each coarse-grid correction: a symmetric V-cycle, so
-a valid preconditioner for CG. On the 50k-cell benchmark it solved to 1e-10 in
-58 ms against 104–123 ms for smoothed aggregation (benchmarks/fluid_piso_step.py).
+Smoothed-aggregation AMG from pyamg builds the hierarchy (aggregates, P, R = Pᵀ, coarse
+matrices); the V-cycle and the CG around it run compiled (``_linsolve``): one forward hybrid
+Gauss–Seidel sweep before and one backward sweep after each coarse-grid correction, a
+symmetric V-cycle and so a valid preconditioner for CG, and a dense inverse on the coarsest
+level. On the 50k-cell benchmark (benchmarks/fluid_piso_step.py) smoothed aggregation's
+operator complexity is 1.50 against 2.69 for classical (Ruge–Stüben) AMG, so a cycle costs
+2.4 ms against 4.2 ms; it needs 13 CG iterations to 1e-10 from zero against 10, and the
+PISO step is 15–20 ms faster with it. (With pyamg's own Python cycle classical AMG had been
+the faster: 58 ms against 104–123 ms to 1e-10.)
 The hierarchy is built from the matrix of one step and reused for the next
 ``rebuild_every - 1`` steps (an older hierarchy only costs iterations, never
 accuracy), or sooner when a solve with it needs more than 100 CG iterations (the
@@ -17,15 +22,56 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
+from . import _linsolve as K
+
 __all__ = ["ScheduledAMG"]
+
+#: smoother blocks: one (true Gauss–Seidel) below this many rows, else an even number of about this size
+GS_BLOCK_ROWS = 4096
 
 
 def _hierarchy(A):
     import pyamg
 
-    return pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu",
-                                    presmoother=("gauss_seidel", {"sweep": "forward"}),
-                                    postsmoother=("gauss_seidel", {"sweep": "backward"}))
+    # pyamg's spectral-radius estimate (the prolongation smoother's weight) starts from np.random.rand:
+    # seeded here, and the caller's random state restored, the same matrix gives the same hierarchy
+    state = np.random.get_state()
+    np.random.seed(0)
+    try:
+        return pyamg.smoothed_aggregation_solver(A, max_coarse=500)
+    finally:
+        np.random.set_state(state)
+
+
+def _flatten(ml):
+    """The hierarchy as the flat arrays ``_amg_kernels.vcycle`` takes (a tuple in its argument order)."""
+    levels = ml.levels
+    L = len(levels)
+    lv_n = np.array([lv.A.shape[0] for lv in levels], dtype=np.uint64)
+
+    def pack(mats):
+        ptr, idx, val, po, no = [], [], [], [0], [0]
+        for m in mats:
+            m = sp.csr_matrix(m)
+            ptr.append(m.indptr.astype(np.uint64))
+            idx.append(m.indices.astype(np.uint32))
+            val.append(m.data.astype(np.float64))
+            po.append(po[-1] + len(m.indptr))
+            no.append(no[-1] + m.nnz)
+        cat = (lambda a, t: np.concatenate(a) if a else np.zeros(0, t))
+        return (cat(ptr, np.uint64), cat(idx, np.uint32), cat(val, np.float64),
+                np.array(po[:-1] or [0], dtype=np.uint64), np.array(no[:-1] or [0], dtype=np.uint64))
+
+    A = pack([lv.A for lv in levels])
+    P = pack([lv.P for lv in levels[:-1]])
+    R = pack([lv.R for lv in levels[:-1]])
+    coarse = np.ascontiguousarray(np.linalg.inv(levels[-1].A.toarray())).ravel()
+    vofs = np.concatenate([[0], np.cumsum(lv_n)[:-1]]).astype(np.uint64)
+    blocks = np.array([1 if n < 2 * GS_BLOCK_ROWS else 2 * (int(n) // (2 * GS_BLOCK_ROWS)) for n in lv_n],
+                      dtype=np.uint64)
+    total = int(lv_n.sum())
+    work = tuple(np.zeros(total) for _ in range(4))
+    return (lv_n, *A, *P, *R, coarse, vofs, blocks, *work), L
 
 
 class ScheduledAMG:
@@ -41,21 +87,32 @@ class ScheduledAMG:
         """The preconditioner to use at ``step`` for matrix ``A`` (building it if the schedule says so, or ``force``)."""
         if force or self.ml is None or step - self.built_at >= self.rebuild_every:
             self.matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
-            self.ml = _hierarchy(A)
+            self._set(_hierarchy(A))
             self.built_at = int(step)
         return self.vcycle
 
-    def vcycle(self, b: np.ndarray, level: int = 0) -> np.ndarray:
-        """One V-cycle from a zero guess (pyamg's cycle without its residual norms, which call threaded BLAS)."""
-        levels = self.ml.levels
-        if level == len(levels) - 1:
-            return self.ml.coarse_solver(levels[level].A, b)
-        lv = levels[level]
-        x = np.zeros_like(b)
-        lv.presmoother(lv.A, x, b)
-        x += lv.P @ self.vcycle(lv.R @ (b - lv.A @ x), level + 1)
-        lv.postsmoother(lv.A, x, b)
-        return x
+    def _set(self, ml) -> None:
+        self.ml = ml
+        self._flat, _ = _flatten(ml)
+
+    def vcycle(self, b: np.ndarray) -> np.ndarray:
+        """``M b``: one V-cycle from a zero guess."""
+        z = np.empty(len(b))
+        K.vcycle(np.ascontiguousarray(b, dtype=np.float64), z, *self._flat)
+        return z
+
+    def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float = 0.0,
+              maxiter: int = 1000) -> tuple[np.ndarray, int]:
+        """CG on ``A x = b`` preconditioned by the current hierarchy; ``(x, iterations)``.
+
+        Stops at ``|r| <= max(rtol |b|, atol)``; raises FloatingPointError when ``maxiter`` is reached.
+        """
+        x = np.array(x0, dtype=np.float64)
+        its = K.pcg(A.indptr.astype(np.uint64), A.indices.astype(np.uint32), A.data, np.ascontiguousarray(b, float), x,
+                    float(rtol), float(atol), int(maxiter), *self._flat)
+        if its < 0:
+            raise FloatingPointError(f"CG did not converge in {maxiter} iterations")
+        return x, its
 
     def state(self) -> dict:
         out = {"amg_built_at": self.built_at}
@@ -70,4 +127,4 @@ class ScheduledAMG:
             A = sp.csr_matrix((np.asarray(state["amg_data"]), np.asarray(state["amg_indices"]),
                                np.asarray(state["amg_indptr"])), shape=(n, n))
             self.matrix = (A.data.copy(), A.indices.copy(), A.indptr.copy())
-            self.ml = _hierarchy(A)
+            self._set(_hierarchy(A))

@@ -37,8 +37,8 @@ import scipy.sparse.linalg as spla
 from .boundary import PRESSURE, SYMMETRY, VELOCITY, WALL, BoundaryConditions
 from .mesh import FVMesh
 from .amg import ScheduledAMG
-from .krylov import cg
 from .operators import FacePattern, LeastSquaresGradient, interpolate
+from ._kernels import face_flux, linear_upwind_correction, net_outflow
 
 __all__ = ["FluidSolver", "StepInfo", "SteadyResult"]
 
@@ -181,17 +181,15 @@ class FluidSolver:
         ss = np.einsum("ij,ij->i", S, S)
         self.coef_int = ss / dS                          # |Delta|/|d| = |S|²/(d.S) [m]
         self.k_int = S - d * (ss / dS)[:, None]          # non-orthogonal part of S [m²]
+        self._nonorth = bool(np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None]))
         self.coef_b = m.face_mag[ni:] / m.wall_distance  # |S|/d_n [m]
         self.normal_b = m.face_area[ni:] / m.face_mag[ni:, None]
         self.pattern = FacePattern(m)
-        # (x_f - x_C) . grad(phi)_C for C = owner / neighbour, as sparse (ni, 3 n) maps of the gradient
-        import scipy.sparse as sp
-
-        f3 = np.repeat(np.arange(ni), 3)
-        for name, cell in (("_r_own", self.own_i), ("_r_nei", self.nei)):
-            r = m.face_centre[:ni] - m.cell_centre[cell]
-            cols = (3 * cell[:, None] + np.arange(3)).ravel()
-            setattr(self, name, sp.csr_matrix((r.ravel(), (f3, cols)), shape=(ni, 3 * m.n_cells)))
+        # x_f - x_C for C = owner / neighbour (linear-upwind face values)
+        self._r_own = np.ascontiguousarray(m.face_centre[:ni] - m.cell_centre[self.own_i])
+        self._r_nei = np.ascontiguousarray(m.face_centre[:ni] - m.cell_centre[self.nei])
+        self._w = np.ascontiguousarray(m.weight)
+        self._S_int = np.ascontiguousarray(S)
         kind = self.bc.kind
         self.is_p = kind == PRESSURE
         self.is_vel = kind == VELOCITY
@@ -204,10 +202,16 @@ class FluidSolver:
 
     def _sum_int(self, face_values: np.ndarray) -> np.ndarray:
         """Net outflow per cell of an internal-face quantity ``(ni,)`` or ``(ni, k)`` (owner +, neighbour -)."""
-        n = self.mesh.n_cells
-        if face_values.ndim == 1:
-            return np.bincount(self.own_i, face_values, minlength=n) - np.bincount(self.nei, face_values, minlength=n)
-        return np.stack([self._sum_int(face_values[:, k]) for k in range(face_values.shape[1])], axis=1)
+        v = np.ascontiguousarray(face_values, dtype=np.float64)
+        out = np.empty((self.mesh.n_cells, 1 if v.ndim == 1 else v.shape[1]))
+        net_outflow(self.own_i, self.nei, v.reshape(len(v), -1), out)
+        return out[:, 0] if v.ndim == 1 else out
+
+    def _face_flux(self, U: np.ndarray) -> np.ndarray:
+        """(ni,): ``U_f . S_f`` of the linearly interpolated cell vector field ``U`` (n, 3)."""
+        out = np.empty(self.mesh.n_internal_faces)
+        face_flux(self.own_i, self.nei, self._w, np.ascontiguousarray(U, dtype=np.float64), self._S_int, out)
+        return out
 
     def _sum_b(self, face_values: np.ndarray) -> np.ndarray:
         n = self.mesh.n_cells
@@ -334,15 +338,14 @@ class FluidSolver:
         # inflow carries the face value: the inlet velocity, or (pressure faces) the cell value, lagged
         b += self._sum_b(gb[:, None] * Ub + inflow[:, None] * Ub)
         # non-orthogonal diffusion correction (explicit)
-        if np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None]):
+        if self._nonorth:
             Gf = interpolate(m, G)
             corr = (mu_int * a_int)[:, None] * np.einsum("fd,fdc->fc", self.k_int, Gf)
             b += self._sum_int(corr)
         # deferred correction: upwind -> linear upwind
         if self.convection == "linear_upwind":
-            G3 = G.reshape(3 * n, 3)
-            ho = np.where((flux >= 0)[:, None], self._r_own @ G3, self._r_nei @ G3)  # (x_f - x_up) . grad U_up
-            b -= self._sum_int(flux[:, None] * ho)
+            linear_upwind_correction(self.own_i, self.nei, np.ascontiguousarray(flux), self._r_own, self._r_nei,
+                                     np.ascontiguousarray(G), b)
         if dt is not None:
             t = self.rho * V / dt
             diag += t * self.alpha
@@ -382,19 +385,29 @@ class FluidSolver:
         return out
 
     def _offdiag_times(self, upper, lower, U):
-        """``sum_N a_PN U_N`` per cell: the off-diagonal part of the matrix times ``U`` (n, k)."""
-        return self.pattern.matrix(np.zeros(self.mesh.n_cells), upper, lower) @ U
+        """``sum_N a_PN U_N`` per cell: the off-diagonal part of the matrix times ``U`` (n, k).
+
+        The matrix is built once per (upper, lower) pair: every corrector of a step shares it.
+        """
+        cached = getattr(self, "_offdiag_cache", None)
+        if cached is None or cached[0] is not upper or cached[1] is not lower:
+            cached = (upper, lower, self.pattern.matrix(np.zeros(self.mesh.n_cells), upper, lower))
+            self._offdiag_cache = cached
+        return cached[2] @ U
 
     def _solve_momentum(self, A, rhs, U0):
         if self.mesh.n_cells <= 20000:
             lu = spla.splu(A.tocsc())
             return lu.solve(rhs)
-        from .krylov import bicgstab
+        from ._linsolve import bicgstab
 
         Dinv = 1.0 / A.diagonal()
+        ptr, idx = A.indptr.astype(np.uint64), A.indices.astype(np.uint32)
         out = np.empty_like(U0)
         for k in range(U0.shape[1]):
-            out[:, k], its = bicgstab(A, rhs[:, k], U0[:, k], Dinv, rtol=self.momentum_tol)
+            x = np.array(U0[:, k], dtype=np.float64)
+            its = bicgstab(ptr, idx, A.data, np.ascontiguousarray(rhs[:, k]), x, Dinv, self.momentum_tol, 500)
+            out[:, k] = x
             if its < 0:  # breakdown or no convergence: GMRES instead
                 M = spla.LinearOperator(A.shape, matvec=lambda x: Dinv * x)
                 out[:, k], info = spla.gmres(A, rhs[:, k], x0=U0[:, k], rtol=self.momentum_tol, M=M, maxiter=50)
@@ -420,14 +433,14 @@ class FluidSolver:
             HbyA = HbyA + (Dt - D)[:, None] * gp
             D = Dt
         S = m.face_area[:ni]
-        phi_star = np.einsum("fc,fc->f", interpolate(m, HbyA), S)
+        phi_star = self._face_flux(HbyA)
         if dt is not None:  # ddt correction: old face fluxes in place of interpolated old velocities
             key = (self.n_steps, dt)
             if getattr(self, "_ddt_key", None) != key:  # the same for every corrector of a step
                 c = interpolate(m, rho * self.alpha_old * V / (dt * diag))
                 a_old = interpolate(m, self.alpha_old)
                 phi_old = self._flux_old[:ni] / (rho * a_old)
-                self._ddt_corr = c * (phi_old - np.einsum("fc,fc->f", interpolate(m, self._U_old), S))
+                self._ddt_corr = c * (phi_old - self._face_flux(self._U_old))
                 self._ddt_key = key
             phi_star += self._ddt_corr
         if relax < 1.0 and U_prev is not None:  # relaxation correction (Majumdar 1988)
@@ -449,10 +462,10 @@ class FluidSolver:
         if dt is not None:
             div += rho * V * (self.alpha - self.alpha_old) / dt
         rhs0 = -div + self._sum_b(gam_b * self.bc.pressure)
-        M = self.amg.for_step(A, self.n_steps)
+        self.amg.for_step(A, self.n_steps)
         p = self.p.copy()
         iters = []
-        nonorth = np.any(np.abs(self.k_int) > 1e-12 * m.face_mag[:ni, None])
+        nonorth = self._nonorth
         corr = np.zeros(ni)
         for _ in range(self.n_nonorth + 1 if nonorth else 1):
             if nonorth:
@@ -464,10 +477,10 @@ class FluidSolver:
             inflow = float(-np.minimum(mstar_b, 0.0).sum())
             atol = self.continuity_tol * inflow / np.sqrt(m.n_cells) if rtol is None else 0.0
             try:
-                p_new, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=100)
+                p_new, its = self.amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=100)
             except FloatingPointError:  # the reused hierarchy no longer fits this matrix: rebuild, solve again
-                M = self.amg.for_step(A, self.n_steps, force=True)
-                p_new, its = cg(A, rhs, p, M, rtol=tol, atol=atol, maxiter=1000)
+                self.amg.for_step(A, self.n_steps, force=True)
+                p_new, its = self.amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=1000)
                 its += 100
             p = p_new
             iters.append(its)
