@@ -2,7 +2,8 @@
 
     python benchmarks/fluid_piso_step.py [--cells-across 10] [--steps 10] [--pressure-tol 1e-10]
 
-(The solver's Krylov loops avoid BLAS; OMP_NUM_THREADS=1 still helps numpy elsewhere on a busy machine.)
+(The solver's Krylov loops are compiled and avoid BLAS; OMP_NUM_THREADS=1 still helps numpy elsewhere on a
+busy machine.)
 
 Prints the median wall time of a step and of its parts (momentum assembly, momentum solve,
 pressure corrections, AMG hierarchy build), the CG iterations, and the FV-mesh build time for
@@ -17,6 +18,7 @@ import time
 
 import numpy as np
 import pyamg
+import scipy.sparse as sp
 
 from transport.fluid import FluidSolver, slot_mesh
 
@@ -67,43 +69,30 @@ def main(argv=None):
     print(f"  momentum assembly {med(times['_assemble_momentum']) * 1e3:.1f} ms, momentum solve (3 components) "
           f"{med(times['_solve_momentum']) * 1e3:.1f} ms, pressure corrector {med(times['_correct']) * 1e3:.1f} ms "
           f"each (x{s.n_correctors}); CG iterations per solve {iters[-1]}")
-    # AMG: build vs one solve on the step's pressure matrix (captured from the last corrector)
-    A = s.amg.ml.levels[0].A
+    # AMG: build vs one solve on the pressure matrix the solver's hierarchy was built from, both
+    # hierarchies through the solver's compiled V-cycle and CG
+    from transport.fluid import amg as amg_mod
+
+    A = sp.csr_matrix(s.amg.matrix, shape=(mesh.n_cells,) * 2)
     b = A @ np.random.default_rng(0).standard_normal(A.shape[0])
-    from transport.fluid.krylov import cg
-
-    def vcycle(ml):
-        def apply(b, level=0):
-            lv = ml.levels
-            if level == len(lv) - 1:
-                return ml.coarse_solver(lv[level].A, b)
-            x = np.zeros_like(b)
-            lv[level].presmoother(lv[level].A, x, b)
-            x += lv[level].P @ apply(lv[level].R @ (b - lv[level].A @ x), level + 1)
-            lv[level].postsmoother(lv[level].A, x, b)
-            return x
-        return apply
-
-    builds, solves, its = {}, {}, {}
-    fb, bb = ("gauss_seidel", {"sweep": "forward"}), ("gauss_seidel", {"sweep": "backward"})
     kinds = {
-        "classical (used)": lambda: pyamg.ruge_stuben_solver(A, max_coarse=500, coarse_solver="splu",
-                                                             presmoother=fb, postsmoother=bb),
-        "smoothed aggregation": lambda: pyamg.smoothed_aggregation_solver(
-            A, symmetry="symmetric", max_coarse=500, coarse_solver="splu", presmoother=fb, postsmoother=bb),
+        "smoothed aggregation (used)": amg_mod._hierarchy,
+        "classical (Ruge-Stuben)": lambda A: pyamg.ruge_stuben_solver(A, max_coarse=500),
     }
     for kind, make in kinds.items():
+        builds, solves = [], []
         for _ in range(5):
-            t = time.process_time()
-            ml = make()
-            builds.setdefault(kind, []).append(time.process_time() - t)
-            t = time.process_time()
-            _, n_it = cg(A, b, np.zeros_like(b), vcycle(ml), rtol=1e-6)
-            solves.setdefault(kind, []).append(time.process_time() - t)
-            its[kind] = n_it
-    for kind in kinds:
-        print(f"AMG {kind} ({A.shape[0]} unknowns, CPU time): build {med(builds[kind]) * 1e3:.1f} ms, "
-              f"CG from zero to 1e-6 {med(solves[kind]) * 1e3:.1f} ms ({its[kind]} iterations)")
+            t = time.perf_counter()
+            ml = make(A)
+            builds.append(time.perf_counter() - t)
+            pre = amg_mod.ScheduledAMG(10**9)
+            pre._set(ml)
+            t = time.perf_counter()
+            _, n_it = pre.solve(A, b, np.zeros_like(b), rtol=1e-6)
+            solves.append(time.perf_counter() - t)
+        cx = sum(lv.A.nnz for lv in ml.levels) / A.nnz
+        print(f"AMG {kind} ({A.shape[0]} unknowns, wall): build {med(builds) * 1e3:.1f} ms, operator complexity "
+              f"{cx:.2f}, CG from zero to 1e-6 {med(solves) * 1e3:.1f} ms ({n_it} iterations)")
     for cells_along in (200, 2000):
         t = time.perf_counter()
         big = slot_mesh(cells_along * h, w, n, n_along=cells_along, height=50 * h, n_height=50)
