@@ -36,16 +36,14 @@ explicitly, once.
 
 from __future__ import annotations
 
-from contextlib import contextmanager
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from .coupling.exchange import KERNELS, kernel_balance, kernel_weights, momentum_split
-from .dem.engine import SERIAL_BELOW
+from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .gap._locate import CentreGrid
 from .gap.laws import parabolic_velocity, parabolic_vorticity
@@ -71,19 +69,6 @@ class KernelLocation:
 
     cell: np.ndarray
     weights: sp.csr_matrix
-
-
-@contextmanager
-def _threads_for(n: int):
-    """One thread for fewer than ``SERIAL_BELOW`` grains (as the DEM: a parallel region costs a scheduler time
-    slice on a loaded machine); results do not depend on the thread count (one writer per grain)."""
-    threads = numba.get_num_threads()
-    if n < SERIAL_BELOW:
-        numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(threads)
 
 
 @dataclass(frozen=True)

@@ -56,6 +56,20 @@ time slice (milliseconds) on a loaded one. Results do not depend on the number o
 (one writer per pair row)."""
 
 
+@contextmanager
+def threads_for(n: int):
+    """One numba thread while fewer than ``SERIAL_BELOW`` grains (or cells of work) are handled, all of
+    them otherwise; the previous count is restored on exit. Results do not depend on the thread count
+    (one writer per element), only the time does."""
+    threads = numba.get_num_threads()
+    if n < SERIAL_BELOW:
+        numba.set_num_threads(1)
+    try:
+        yield
+    finally:
+        numba.set_num_threads(threads)
+
+
 class BlowUpError(FloatingPointError):
     """The state went bad (NaN, a deep overlap, a grain outside the walls); the message says where."""
 
@@ -479,16 +493,9 @@ class DEM:
         with self._threads():
             return self._run(int(n_steps), progress, check_every)
 
-    @contextmanager
     def _threads(self):
         """One thread for small systems (see ``SERIAL_BELOW``), all of them otherwise."""
-        threads = numba.get_num_threads()
-        if self.n < SERIAL_BELOW:
-            numba.set_num_threads(1)
-        try:
-            yield
-        finally:
-            numba.set_num_threads(threads)
+        return threads_for(self.n)
 
     def _run(self, n_steps: int, progress, check_every: int) -> RunStats:
         stats = RunStats(n=self.n)
