@@ -9,7 +9,7 @@ model's mid-surface at 1 mm too), then reads both run folders' grain snapshots a
 snapshot: grains present, their mean height, the fraction within 1.5 d of the floor, their mean
 speed, and the grains that left. Writes ``OUT/settling_compare.png`` and ``OUT/settling_compare.csv``.
 ``--skip-runs`` analyses existing folders; ``--gap-spread gaussian`` and ``--gap-cell-size 2`` [mm] change the
-gap run (``fluid.spread``, the mid-surface cell size). Also prints, per model, the range of the vertical fluid
+gap run (``fluid.spread``, the mid-surface cell size), ``--volume-layers 8`` the 3-D run's cells across the gap. Also prints, per model, the range of the vertical fluid
 velocity in the snapshot nearest 0.1 s. Measures, does not assert.
 """
 
@@ -28,11 +28,12 @@ EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "settling_slot.t
 MODELS = ("gap", "volume")
 
 
-def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0) -> str:
+def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
+                volume_layers: int = 4) -> str:
     text = EXAMPLE.read_text()
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
-    text = re.sub(r'^mesh = "tet"\n', 'mesh = "layered"\nlayers = 4\n', text, flags=re.M)
+    text = re.sub(r'^mesh = "tet"\n', f'mesh = "layered"\nlayers = {volume_layers}\n', text, flags=re.M)
     text = re.sub(r'^cell_size = "2 mm"\n', 'cell_size = "1 mm"\n', text, flags=re.M)
     fluid = f'model = "{model}"\n' + (f'spread = "{gap_spread}"\n' if model == "gap" else "")
     text = re.sub(r'^model = "volume"\n', fluid, text, flags=re.M)
@@ -93,6 +94,7 @@ def main(argv=None):
     ap.add_argument("--skip-runs", action="store_true")
     ap.add_argument("--gap-spread", choices=("cell", "gaussian"), default="cell")
     ap.add_argument("--gap-cell-size", type=float, default=1.0, help="mid-surface cell size of the gap run [mm]")
+    ap.add_argument("--volume-layers", type=int, default=4, help="prisms across the gap in the 3-D run")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -100,7 +102,7 @@ def main(argv=None):
         if args.skip_runs:
             continue
         path = out / f"{model}.toml"
-        path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size))
+        path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3
