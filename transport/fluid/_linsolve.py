@@ -28,7 +28,7 @@ BLOCK = 4096
 
 @njit(cache=True)
 def _ordered_sum(part):
-    """Sum in index order (a ``part.sum()`` inside a parallel function becomes a threaded reduction)."""
+    """Sum in index order (inside a parallel function numba may turn ``part.sum()`` into a threaded reduction)."""
     s = 0.0
     for k in range(part.shape[0]):
         s += part[k]
