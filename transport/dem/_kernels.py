@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit, prange
 
 from .contact import (
+    ROLL_CDT,
     ROLL_EPSD2,
     ROLL_OFF,
     hertz_mindlin,
@@ -135,6 +136,9 @@ def _rolling(wx, wy, wz, nx_, ny_, nz_, hist, k, h0, model, mu_r, r_eff, k_n, de
     return mrx, mry, mrz
 
 
+_U = np.uint64
+"""Index type of the hot loops (see ``pair_forces``)."""
+
 LAW_BLOCK = 128
 """Touching pairs whose contact law is evaluated together: their inputs are copied into one
 buffer, field after field (``_F_*`` below, ``_STRIDE`` doubles apart), and ``_pair_block`` maps
@@ -165,7 +169,24 @@ def _pair_block(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
     """``pair_contact`` over the first ``m`` contacts staged in ``S`` (fields ``_STRIDE`` apart),
     results written back into ``S``. One buffer with fields at constant offsets: the compiler sees
     that the fields do not overlap and vectorises the loop. (``error_model="numpy"``: no
-    division raises here, so the selects of the laws need no branches.)"""
+    division raises here, so the selects of the laws need no branches.)
+
+    The loop is compiled once per rolling model without cohesion, the model a constant in each
+    copy: a vectorised loop evaluates both sides of every select, so a model read from a
+    variable would pay for the square roots and divisions of the models not in use."""
+    if k_coh > 0.0:
+        _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+    elif roll_model == ROLL_CDT:
+        _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_CDT, 0.0, dt)
+    elif roll_model == ROLL_EPSD2:
+        _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_EPSD2, 0.0, dt)
+    else:
+        _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_OFF, 0.0, dt)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """The loop of ``_pair_block`` (inlined there with the model and cohesion as constants)."""
     B = _STRIDE
     for a in range(m):
         (fx, fy, fz, tix, tiy, tiz, tjx, tjy, tjz, sx, sy, sz, mx, my, mz) = pair_contact(
@@ -221,17 +242,31 @@ def _stage_pair(S, a, i, j, dx, dy, dz, vel, omega, radius, mass, hist, k):
 
 
 @njit(cache=True, inline="always")
-def _flush_block(m, S, slot, hist, rpos, force, torque, jrow, y_star, g_star, beta, mu, mu_r, roll_model, k_coh,
-                 dt):
+def _flush_block(m, S, slot, a0, hist, rpos, force, torque, jrow, y_star, g_star, beta, mu, mu_r, roll_model,
+                 k_coh, dt):
     """Evaluate the ``m`` staged contacts and hand out the results: springs to ``hist[k]``, the
     force and torque on i added to ``force[i]``, ``torque[i]`` in staging order (= list order),
-    the force and torque on j to ``jrow[rpos[k]]``. ``slot[0, a]``, ``slot[1, a]``: i and k of slot a."""
+    the force and torque on j to ``jrow[rpos[k]]``. ``slot[0, a0 + a]``, ``slot[1, a0 + a]``: i and k
+of slot a (unsigned indices, as in ``pair_forces``).
+
+    The slots of one grain i are consecutive: its sums are carried in registers over them (the
+    same additions in the same order as adding into ``force[i]`` each time, without waiting on
+    the store of the last one)."""
     _pair_block(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
     B = _STRIDE
     rolling = hist.shape[1] == 6
+    i_run = slot[0, a0]
+    fx_i, fy_i, fz_i = force[i_run, 0], force[i_run, 1], force[i_run, 2]
+    tx_i, ty_i, tz_i = torque[i_run, 0], torque[i_run, 1], torque[i_run, 2]
     for a in range(m):
-        i = slot[0, a]
-        k = slot[1, a]
+        i = slot[0, a0 + _U(a)]
+        k = slot[1, a0 + _U(a)]
+        if i != i_run:  # the next grain's run: store the sums of the last one
+            force[i_run, 0], force[i_run, 1], force[i_run, 2] = fx_i, fy_i, fz_i
+            torque[i_run, 0], torque[i_run, 1], torque[i_run, 2] = tx_i, ty_i, tz_i
+            i_run = i
+            fx_i, fy_i, fz_i = force[i, 0], force[i, 1], force[i, 2]
+            tx_i, ty_i, tz_i = torque[i, 0], torque[i, 1], torque[i, 2]
         hist[k, 0] = S[_F_SX * B + a]
         hist[k, 1] = S[_F_SY * B + a]
         hist[k, 2] = S[_F_SZ * B + a]
@@ -242,12 +277,12 @@ def _flush_block(m, S, slot, hist, rpos, force, torque, jrow, y_star, g_star, be
         fx = S[_F_FX * B + a]
         fy = S[_F_FY * B + a]
         fz = S[_F_FZ * B + a]
-        force[i, 0] += fx
-        force[i, 1] += fy
-        force[i, 2] += fz
-        torque[i, 0] += S[_F_TIX * B + a]
-        torque[i, 1] += S[_F_TIY * B + a]
-        torque[i, 2] += S[_F_TIZ * B + a]
+        fx_i += fx
+        fy_i += fy
+        fz_i += fz
+        tx_i += S[_F_TIX * B + a]
+        ty_i += S[_F_TIY * B + a]
+        tz_i += S[_F_TIZ * B + a]
         q = rpos[k]
         jrow[q, 0] = -fx
         jrow[q, 1] = -fy
@@ -255,6 +290,8 @@ def _flush_block(m, S, slot, hist, rpos, force, torque, jrow, y_star, g_star, be
         jrow[q, 3] = S[_F_TJX * B + a]
         jrow[q, 4] = S[_F_TJY * B + a]
         jrow[q, 5] = S[_F_TJZ * B + a]
+    force[i_run, 0], force[i_run, 1], force[i_run, 2] = fx_i, fy_i, fz_i
+    torque[i_run, 0], torque[i_run, 1], torque[i_run, 2] = tx_i, ty_i, tz_i
 
 
 @njit(cache=True, parallel=True)
@@ -283,48 +320,55 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
     n = pos.shape[0]
     has_add = fadd.shape[0] > 0
     lx, ly, lz = period[0], period[1], period[2]
+    # unsigned views of the index arrays: numba adds a wrap-around test for a negative value to
+    # every array index of a signed type (the start and the ends of a row are not known >= 0)
+    start_u = start.view(np.uint64)
+    nbr_u = nbr.view(np.uint32)
+    rpos_u = rpos.view(np.uint32)
+    slot_u = slot.view(np.uint32)
     n_blocks = (n + ROW_BLOCK - 1) // ROW_BLOCK
     touching = np.empty(n_blocks, np.int64)  # (not np.zeros, nor .sum() below: each would be a parallel region more)
     for b in prange(n_blocks):
-        i0 = b * ROW_BLOCK
-        i1 = min(n, i0 + ROW_BLOCK)
+        i0 = _U(b * ROW_BLOCK)
+        i1 = _U(min(n, b * ROW_BLOCK + ROW_BLOCK))
         # 1. which listed pairs touch: those are compacted into the block's part of slot
-        s0 = start[i0]
-        m = 0
+        s0 = start_u[i0]
+        m = _U(0)
         for i in range(i0, i1):
             for c in range(3):
                 force[i, c] = fadd[i, c] if has_add else 0.0
                 torque[i, c] = tadd[i, c] if has_add else 0.0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                dx = min_image(pos[i, 0] - pos[j, 0], lx)
-                dy = min_image(pos[i, 1] - pos[j, 1], ly)
-                dz = min_image(pos[i, 2] - pos[j, 2], lz)
-                rsum = radius[i] + radius[j]
-                t = 1 if dx * dx + dy * dy + dz * dz < rsum * rsum else 0
-                slot[0, s0 + m] = i
-                slot[1, s0 + m] = k
+            xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
+            for k in range(start_u[i], start_u[i + _U(1)]):
+                j = nbr_u[k]
+                dx = min_image(xi - pos[j, 0], lx)
+                dy = min_image(yi - pos[j, 1], ly)
+                dz = min_image(zi - pos[j, 2], lz)
+                rsum = ri + radius[j]
+                t = _U(1) if dx * dx + dy * dy + dz * dz < rsum * rsum else _U(0)
+                slot_u[0, s0 + m] = i
+                slot_u[1, s0 + m] = k
                 m += t  # (no branch on t: which neighbours touch is unpredictable in a dense bed)
                 if touch[k] != t:  # (rare: a pair keeps its state over most steps)
-                    if t == 0:  # separated this step: forget the history and clear j's row (once)
+                    if t == _U(0):  # separated this step: forget the history and clear j's row (once)
                         for c in range(hist.shape[1]):
                             hist[k, c] = 0.0
                         for c in range(6):
-                            jrow[rpos[k], c] = 0.0
+                            jrow[rpos_u[k], c] = 0.0
                     touch[k] = t
         touching[b] = m
         # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
         S = scratch[numba.get_thread_id()]
-        for a0 in range(s0, s0 + m, LAW_BLOCK):
-            mb = min(LAW_BLOCK, s0 + m - a0)
+        for a0 in range(s0, s0 + m, _U(LAW_BLOCK)):
+            mb = np.int64(min(_U(LAW_BLOCK), s0 + m - a0))
             for a in range(mb):
-                i = slot[0, a0 + a]
-                k = slot[1, a0 + a]
-                j = nbr[k]
+                i = slot_u[0, a0 + _U(a)]
+                k = slot_u[1, a0 + _U(a)]
+                j = nbr_u[k]
                 _stage_pair(S, a, i, j, min_image(pos[i, 0] - pos[j, 0], lx), min_image(pos[i, 1] - pos[j, 1], ly),
                             min_image(pos[i, 2] - pos[j, 2], lz), vel, omega, radius, mass, hist, k)
-            _flush_block(mb, S, slot[:, a0:a0 + mb], hist, rpos, force, torque, jrow, y_star, g_star, beta, mu,
-                         mu_r, roll_model, k_coh, dt)
+            _flush_block(mb, S, slot_u, a0, hist, rpos_u, force, torque, jrow, y_star, g_star, beta, mu, mu_r,
+                         roll_model, k_coh, dt)
     total = 0
     for b in range(n_blocks):
         total += touching[b]
