@@ -42,7 +42,7 @@ def main(path):
         "gather + walls + kick (dt = 0: state unchanged)": (
             lambda: K.gather_and_kick(d.pos, d.vel, d.omega, d.radius, d.mass, d.inertia, d.body, d.rstart, d.jrow,
                                       d.wall_p, d.wall_n, d.wall_v, d.wnear, d.wstart, d.whist, d.wtouch, f, t,
-                                      d.gravity, y, g, b, mu, mr, roll, kc, -1, 0.0, 0.0, d.ref, d.skin), 50),
+                                      d.gravity, d._scratch, d._wslot, y, g, b, mu, mr, roll, kc, -1, 0.0, 0.0, d.ref, d.skin), 50),
         "rebuild: cell sort": (lambda: L.cell_order(d.pos, lo, cell, dims), 10),
         "rebuild: half list": (lambda: L.build_half_list(d.pos, d.radius, d.skin, lo, cell, dims, cid, d.body,
                                                          d.period), 10),

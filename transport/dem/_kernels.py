@@ -21,11 +21,8 @@ from .contact import (
     ROLL_CDT,
     ROLL_EPSD2,
     ROLL_OFF,
-    hertz_mindlin,
     pair_contact,
-    rolling_resistance,
-    sjkr_cohesion,
-    tangential_spring,
+    plane_contact,
 )
 
 # The step alternates between several short parallel regions: OpenMP wakes its threads in a few
@@ -107,33 +104,6 @@ def kick(vel, omega, force, torque, mass, inertia, body, dt, half):
 
 
 # ---------------------------------------------------------------------- forces
-
-
-@njit(cache=True, inline="always")
-def _tangential(vtx, vty, vtz, nx_, ny_, nz_, hist, k, h0, k_t, gamma_t, mu, fn_abs, dt):
-    """``tangential_spring`` with the spring in ``hist[k, h0:h0+3]`` (updated); returns F_t."""
-    ftx, fty, ftz, sx, sy, sz = tangential_spring(vtx, vty, vtz, nx_, ny_, nz_, hist[k, h0], hist[k, h0 + 1],
-                                                  hist[k, h0 + 2], k_t, gamma_t, mu, fn_abs, dt)
-    hist[k, h0] = sx
-    hist[k, h0 + 1] = sy
-    hist[k, h0 + 2] = sz
-    return ftx, fty, ftz
-
-
-@njit(cache=True, inline="always")
-def _rolling(wx, wy, wz, nx_, ny_, nz_, hist, k, h0, model, mu_r, r_eff, k_n, delta, k_t, fn_abs, dt):
-    """``rolling_resistance`` with the epsd2 spring in ``hist[k, h0:h0+3]`` (updated); returns the torque on i."""
-    if model == ROLL_EPSD2:
-        mrx, mry, mrz, mx, my, mz = rolling_resistance(wx, wy, wz, nx_, ny_, nz_, hist[k, h0], hist[k, h0 + 1],
-                                                       hist[k, h0 + 2], model, mu_r, r_eff, k_n, delta, k_t,
-                                                       fn_abs, dt)
-        hist[k, h0] = mx
-        hist[k, h0 + 1] = my
-        hist[k, h0 + 2] = mz
-        return mrx, mry, mrz
-    mrx, mry, mrz, _, _, _ = rolling_resistance(wx, wy, wz, nx_, ny_, nz_, 0.0, 0.0, 0.0, model, mu_r, r_eff, k_n,
-                                                delta, k_t, fn_abs, dt)
-    return mrx, mry, mrz
 
 
 _U = np.uint64
@@ -376,141 +346,254 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
 
 
 @njit(cache=True, inline="always")
-def _wall_force(i, w, e, pos, vel, omega, radius, mass, wall_p, wall_n, wall_v, whist, wtouch,
-                y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
-    """Contact of sphere i with plane wall w (normal into the domain, velocity ``wall_v[w]``),
-    history in the entry ``whist[e]``, ``wtouch[e]``: (touching, F xyz, T xyz)."""
-    nx_, ny_, nz_ = wall_n[w, 0], wall_n[w, 1], wall_n[w, 2]
-    d = (pos[i, 0] - wall_p[w, 0]) * nx_ + (pos[i, 1] - wall_p[w, 1]) * ny_ + (pos[i, 2] - wall_p[w, 2]) * nz_
-    delta = radius[i] - d
-    if delta <= 0.0:
-        if wtouch[e]:  # left the wall this step: forget the history (once)
-            for c in range(whist.shape[1]):
-                whist[e, c] = 0.0
-            wtouch[e] = 0
-        return 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    wtouch[e] = 1
-    fx, fy, fz, tx, ty, tz = sphere_plane_contact(
-        i, nx_, ny_, nz_, delta, d, vel[i, 0] - wall_v[w, 0], vel[i, 1] - wall_v[w, 1], vel[i, 2] - wall_v[w, 2],
-        omega, radius, mass, whist, e, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
-    return 1, fx, fy, fz, tx, ty, tz
+def sphere_plane_contact(i, nx_, ny_, nz_, delta, d, ux, uy, uz, omega, radius, mass, h, k,
+                         y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """Hertz–Mindlin contact of sphere i with a plane (a mesh face, edge or vertex; ``plane_contact``):
+    unit normal ``n`` towards the sphere, overlap ``delta``, centre distance ``d``, sphere velocity
+    relative to the wall ``u``; history in ``h[k]`` (shear xyz, then the rolling spring xyz, read and
+    written only by epsd2). Returns (F xyz, T xyz) on the sphere."""
+    rolling = roll_model == ROLL_EPSD2
+    fx, fy, fz, tx, ty, tz, sx, sy, sz, mx, my, mz = plane_contact(
+        nx_, ny_, nz_, delta, d, radius[i], mass[i], ux, uy, uz, omega[i, 0], omega[i, 1], omega[i, 2],
+        h[k, 0], h[k, 1], h[k, 2], h[k, 3] if rolling else 0.0, h[k, 4] if rolling else 0.0,
+        h[k, 5] if rolling else 0.0, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+    h[k, 0] = sx
+    h[k, 1] = sy
+    h[k, 2] = sz
+    if rolling:
+        h[k, 3] = mx
+        h[k, 4] = my
+        h[k, 5] = mz
+    return fx, fy, fz, tx, ty, tz
+
+
+# fields of a staged block of planar-wall contacts (in the pair block's scratch): normal, overlap,
+# centre distance, radius, mass, velocity relative to the wall, spin, springs in (and out); force
+# and torque out
+(_W_NX, _W_NY, _W_NZ, _W_DELTA, _W_D, _W_R, _W_M, _W_UX, _W_UY, _W_UZ, _W_WX, _W_WY, _W_WZ, _W_SX, _W_SY, _W_SZ,
+ _W_MX, _W_MY, _W_MZ, _W_FX, _W_FY, _W_FZ, _W_TX, _W_TY, _W_TZ) = range(25)
+
+GATHER_BLOCK = 256
+"""Grains a parallel iteration of ``gather_and_kick`` takes (their planar-wall contacts are
+evaluated ``LAW_BLOCK`` at a time)."""
+
+
+@njit(cache=True, error_model="numpy")
+def _wall_block(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """``plane_contact`` over the first ``m`` wall contacts staged in ``S`` (as ``_pair_block``,
+    one compiled loop per rolling model without cohesion)."""
+    if k_coh > 0.0:
+        _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+    elif roll_model == ROLL_CDT:
+        _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_CDT, 0.0, dt)
+    elif roll_model == ROLL_EPSD2:
+        _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_EPSD2, 0.0, dt)
+    else:
+        _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, ROLL_OFF, 0.0, dt)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """The loop of ``_wall_block``."""
+    B = _STRIDE
+    for a in range(m):
+        (fx, fy, fz, tx, ty, tz, sx, sy, sz, mx, my, mz) = plane_contact(
+            S[_W_NX * B + a], S[_W_NY * B + a], S[_W_NZ * B + a], S[_W_DELTA * B + a], S[_W_D * B + a],
+            S[_W_R * B + a], S[_W_M * B + a], S[_W_UX * B + a], S[_W_UY * B + a], S[_W_UZ * B + a],
+            S[_W_WX * B + a], S[_W_WY * B + a], S[_W_WZ * B + a], S[_W_SX * B + a], S[_W_SY * B + a],
+            S[_W_SZ * B + a], S[_W_MX * B + a], S[_W_MY * B + a], S[_W_MZ * B + a],
+            y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+        S[_W_FX * B + a] = fx
+        S[_W_FY * B + a] = fy
+        S[_W_FZ * B + a] = fz
+        S[_W_TX * B + a] = tx
+        S[_W_TY * B + a] = ty
+        S[_W_TZ * B + a] = tz
+        S[_W_SX * B + a] = sx
+        S[_W_SY * B + a] = sy
+        S[_W_SZ * B + a] = sz
+        S[_W_MX * B + a] = mx
+        S[_W_MY * B + a] = my
+        S[_W_MZ * B + a] = mz
 
 
 @njit(cache=True, inline="always")
-def sphere_plane_contact(i, nx_, ny_, nz_, delta, d, ux, uy, uz, omega, radius, mass, h, k,
-                         y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
-    """Hertz–Mindlin contact of sphere i with a plane (a planar wall, or a mesh face, edge or vertex):
-    unit normal ``n`` towards the sphere, overlap ``delta``, centre distance ``d``, sphere velocity
-    relative to the wall ``u``; history in ``h[k]``. Returns (F xyz, T xyz) on the sphere
-    (``R* = r``, ``m* = m``; SJKR cohesion when ``k_coh > 0``)."""
-    r_eff = radius[i]
-    m_eff = mass[i]
-    ci = radius[i] - 0.5 * delta
-    vn = ux * nx_ + uy * ny_ + uz * nz_
-    wrx, wry, wrz = ci * omega[i, 0], ci * omega[i, 1], ci * omega[i, 2]
-    vtx = ux - vn * nx_ - (wry * nz_ - wrz * ny_)
-    vty = uy - vn * ny_ - (wrz * nx_ - wrx * nz_)
-    vtz = uz - vn * nz_ - (wrx * ny_ - wry * nx_)
-    k_n, s_t, gamma_n, gamma_t = hertz_mindlin(delta, r_eff, m_eff, y_star, g_star, beta)
-    fn = k_n * delta - gamma_n * vn
-    fn_abs = abs(fn)
-    if k_coh > 0.0:
-        fn -= sjkr_cohesion(d, radius[i], 0.0, k_coh)
-    ftx, fty, ftz = _tangential(vtx, vty, vtz, nx_, ny_, nz_, h, k, 0, s_t, gamma_t, mu, fn_abs, dt)
-    tx = -ci * (ny_ * ftz - nz_ * fty)
-    ty = -ci * (nz_ * ftx - nx_ * ftz)
-    tz = -ci * (nx_ * fty - ny_ * ftx)
-    if roll_model != ROLL_OFF:
-        mrx, mry, mrz = _rolling(omega[i, 0], omega[i, 1], omega[i, 2], nx_, ny_, nz_, h, k, 3,
-                                 roll_model, mu_r, r_eff, k_n, delta, s_t, fn_abs, dt)
-        tx += mrx
-        ty += mry
-        tz += mrz
-    return fn * nx_ + ftx, fn * ny_ + fty, fn * nz_ + ftz, tx, ty, tz
+def _stage_wall(S, a, i, w, e, nx_, ny_, nz_, delta, d, vel, omega, radius, mass, wall_v, whist):
+    """Copy the contact of grain i with wall w (history entry e) into slot ``a`` of the block ``S``."""
+    B = _STRIDE
+    S[_W_NX * B + a] = nx_
+    S[_W_NY * B + a] = ny_
+    S[_W_NZ * B + a] = nz_
+    S[_W_DELTA * B + a] = delta
+    S[_W_D * B + a] = d
+    S[_W_R * B + a] = radius[i]
+    S[_W_M * B + a] = mass[i]
+    S[_W_UX * B + a] = vel[i, 0] - wall_v[w, 0]
+    S[_W_UY * B + a] = vel[i, 1] - wall_v[w, 1]
+    S[_W_UZ * B + a] = vel[i, 2] - wall_v[w, 2]
+    S[_W_WX * B + a] = omega[i, 0]
+    S[_W_WY * B + a] = omega[i, 1]
+    S[_W_WZ * B + a] = omega[i, 2]
+    S[_W_SX * B + a] = whist[e, 0]
+    S[_W_SY * B + a] = whist[e, 1]
+    S[_W_SZ * B + a] = whist[e, 2]
+    rolling = whist.shape[1] == 6
+    S[_W_MX * B + a] = whist[e, 3] if rolling else 0.0
+    S[_W_MY * B + a] = whist[e, 4] if rolling else 0.0
+    S[_W_MZ * B + a] = whist[e, 5] if rolling else 0.0
+
+
+@njit(cache=True, inline="always")
+def _flush_walls(m, S, wslot, whist, force, torque, wall_n, servo, y_star, g_star, beta, mu, mu_r, roll_model,
+                 k_coh, dt):
+    """Evaluate the ``m`` staged wall contacts and add each force and torque to its grain (in staging
+    order); springs to ``whist``. ``wslot[:, a]`` = (grain, wall, entry) of slot a. Returns the
+    normal load on wall ``servo`` [N]."""
+    _wall_block(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt)
+    B = _STRIDE
+    rolling = whist.shape[1] == 6
+    load = 0.0
+    for a in range(m):
+        i = wslot[0, a]
+        w = wslot[1, a]
+        e = wslot[2, a]
+        whist[e, 0] = S[_W_SX * B + a]
+        whist[e, 1] = S[_W_SY * B + a]
+        whist[e, 2] = S[_W_SZ * B + a]
+        if rolling:
+            whist[e, 3] = S[_W_MX * B + a]
+            whist[e, 4] = S[_W_MY * B + a]
+            whist[e, 5] = S[_W_MZ * B + a]
+        fx = S[_W_FX * B + a]
+        fy = S[_W_FY * B + a]
+        fz = S[_W_FZ * B + a]
+        force[i, 0] += fx
+        force[i, 1] += fy
+        force[i, 2] += fz
+        torque[i, 0] += S[_W_TX * B + a]
+        torque[i, 1] += S[_W_TY * B + a]
+        torque[i, 2] += S[_W_TZ * B + a]
+        if np.int64(w) == servo:
+            load += fx * wall_n[w, 0] + fy * wall_n[w, 1] + fz * wall_n[w, 2]
+    return load
 
 
 @njit(cache=True, parallel=True)
 def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow,
-                    wall_p, wall_n, wall_v, wnear, wstart, whist, wtouch, force, torque, gravity,
+                    wall_p, wall_n, wall_v, wnear, wstart, whist, wtouch, force, torque, gravity, scratch, wslot,
                     y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref, skin):
     """Add to ``force``/``torque`` (which ``pair_forces`` left holding each grain's pairs as i and
     its external and mesh-wall forces) the rows of its pairs as j, the planar walls and gravity,
     then ``v += half dt F/m``, ``w += half dt T/I``.
 
     Grain p sums ``jrow[rstart[p]:rstart[p + 1]]`` in order (rows of pairs that do not touch are
-    zero). Spheres of clumps (``body[i] >= 0``) get no gravity and no kick here: the clump
-    integrator sums them. ``servo`` is a wall index (or -1) whose normal load from the
-    grains is returned.
+    zero), then its walls in increasing wall index, then gravity. Spheres of clumps
+    (``body[i] >= 0``) get no gravity and no kick here: the clump integrator sums them. ``servo``
+    is a wall index (or -1) whose normal load from the grains is returned (summed per
+    ``GATHER_BLOCK`` of grains, the blocks in order: the same at any thread count).
 
     With ``half = 1`` (the second half kick of this step fused with the first of the next)
     the next drift ``x += dt v`` follows in the same pass (one parallel region less per step).
     ``wnear[i]`` is a bit mask of the walls grain i may reach before the next
     rebuild (set at the rebuild); only those are tested. Their contact histories are the entries
-    ``wstart[i]:wstart[i + 1]`` of ``whist`` (6) and ``wtouch``, in increasing wall index.
+    ``wstart[i]:wstart[i + 1]`` of ``whist`` (3 or 6) and ``wtouch``, in increasing wall index.
+    The touching ones are staged, ``LAW_BLOCK`` at a time, in the thread's row of ``scratch``
+    (``pair_scratch_size()`` doubles) with their (grain, wall, entry) in ``wslot`` (threads, 3,
+    ``LAW_BLOCK``) uint64, and evaluated in one vectorised loop (``plane_contact``).
     Returns (wall contacts, grains that moved more than skin/2 since ``ref``, servo load [N]).
     """
     n = pos.shape[0]
     n_walls = wall_p.shape[0]
+    rstart_u = rstart.view(np.uint64)
+    n_blocks = (n + GATHER_BLOCK - 1) // GATHER_BLOCK
+    loads = np.empty(n_blocks)
     wall_touch = 0
     far = 0
-    servo_load = 0.0
     lim = 0.25 * skin * skin
-    for i in prange(n):
-        fx = force[i, 0]
-        fy = force[i, 1]
-        fz = force[i, 2]
-        tx = torque[i, 0]
-        ty = torque[i, 1]
-        tz = torque[i, 2]
-        for q in range(rstart[i], rstart[i + 1]):
-            fx += jrow[q, 0]
-            fy += jrow[q, 1]
-            fz += jrow[q, 2]
-            tx += jrow[q, 3]
-            ty += jrow[q, 4]
-            tz += jrow[q, 5]
-        near = wnear[i]
-        e = wstart[i]
-        for w in range(n_walls):
-            if not (near >> w) & 1:
+    for b in prange(n_blocks):
+        i0 = b * GATHER_BLOCK
+        i1 = min(n, i0 + GATHER_BLOCK)
+        tid = numba.get_thread_id()
+        S = scratch[tid]
+        W = wslot[tid]
+        mw = 0
+        load = 0.0
+        # 1. the rows of each grain's pairs as j; its touching walls staged (evaluated when the block is full)
+        for i in range(_U(i0), _U(i1)):
+            fx = force[i, 0]
+            fy = force[i, 1]
+            fz = force[i, 2]
+            tx = torque[i, 0]
+            ty = torque[i, 1]
+            tz = torque[i, 2]
+            for q in range(rstart_u[i], rstart_u[i + _U(1)]):
+                fx += jrow[q, 0]
+                fy += jrow[q, 1]
+                fz += jrow[q, 2]
+                tx += jrow[q, 3]
+                ty += jrow[q, 4]
+                tz += jrow[q, 5]
+            force[i, 0] = fx
+            force[i, 1] = fy
+            force[i, 2] = fz
+            torque[i, 0] = tx
+            torque[i, 1] = ty
+            torque[i, 2] = tz
+            near = wnear[i]
+            e = _U(wstart[i])
+            for w in range(n_walls):
+                if not (near >> w) & 1:
+                    continue
+                nx_, ny_, nz_ = wall_n[w, 0], wall_n[w, 1], wall_n[w, 2]
+                d = ((pos[i, 0] - wall_p[w, 0]) * nx_ + (pos[i, 1] - wall_p[w, 1]) * ny_
+                     + (pos[i, 2] - wall_p[w, 2]) * nz_)
+                delta = radius[i] - d
+                if delta > 0.0:
+                    wtouch[e] = 1
+                    _stage_wall(S, mw, i, w, e, nx_, ny_, nz_, delta, d, vel, omega, radius, mass, wall_v, whist)
+                    W[0, mw] = i
+                    W[1, mw] = w
+                    W[2, mw] = e
+                    mw += 1
+                    if mw == LAW_BLOCK:
+                        load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta,
+                                             mu, mu_r, roll_model, k_coh, dt)
+                        wall_touch += mw
+                        mw = 0
+                elif wtouch[e]:  # left the wall this step: forget the history (once)
+                    for c in range(whist.shape[1]):
+                        whist[e, c] = 0.0
+                    wtouch[e] = 0
+                e += _U(1)
+        if mw > 0:
+            load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta, mu, mu_r,
+                                 roll_model, k_coh, dt)
+            wall_touch += mw
+        loads[b] = load
+        # 2. gravity and the kick (and the drift)
+        for i in range(_U(i0), _U(i1)):
+            if body[i] >= 0:  # a clump's sphere: no gravity, no kick (the clump integrator takes it)
                 continue
-            hit, wfx, wfy, wfz, wtx, wty, wtz = _wall_force(i, w, e, pos, vel, omega, radius, mass, wall_p, wall_n,
-                                                            wall_v, whist, wtouch, y_star, g_star, beta, mu,
-                                                            mu_r, roll_model, k_coh, dt)
-            e += 1
-            wall_touch += hit
-            if w == servo:
-                servo_load += wfx * wall_n[w, 0] + wfy * wall_n[w, 1] + wfz * wall_n[w, 2]
-            fx += wfx
-            fy += wfy
-            fz += wfz
-            tx += wtx
-            ty += wty
-            tz += wtz
-        m = mass[i]
-        free = body[i] < 0  # a clump's sphere: no gravity, no kick (the clump integrator takes it)
-        if free:
-            fx += m * gravity[0]
-            fy += m * gravity[1]
-            fz += m * gravity[2]
-        force[i, 0] = fx
-        force[i, 1] = fy
-        force[i, 2] = fz
-        torque[i, 0] = tx
-        torque[i, 1] = ty
-        torque[i, 2] = tz
-        if not free:
-            continue
-        a = half * dt / m
-        b = half * dt / inertia[i]
-        vel[i, 0] += a * fx
-        vel[i, 1] += a * fy
-        vel[i, 2] += a * fz
-        omega[i, 0] += b * tx
-        omega[i, 1] += b * ty
-        omega[i, 2] += b * tz
-        if half == 1.0:
-            far += _drift_one(i, pos, vel, dt, ref, lim)
+            m = mass[i]
+            fx = force[i, 0] + m * gravity[0]
+            fy = force[i, 1] + m * gravity[1]
+            fz = force[i, 2] + m * gravity[2]
+            force[i, 0] = fx
+            force[i, 1] = fy
+            force[i, 2] = fz
+            a = half * dt / m
+            c = half * dt / inertia[i]
+            vel[i, 0] += a * fx
+            vel[i, 1] += a * fy
+            vel[i, 2] += a * fz
+            omega[i, 0] += c * torque[i, 0]
+            omega[i, 1] += c * torque[i, 1]
+            omega[i, 2] += c * torque[i, 2]
+            if half == 1.0:
+                far += _drift_one(i, pos, vel, dt, ref, lim)
+    servo_load = 0.0
+    for b in range(n_blocks):
+        servo_load += loads[b]
     return wall_touch, far, servo_load
 
 

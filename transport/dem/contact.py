@@ -22,7 +22,8 @@ import math
 from numba import njit
 
 __all__ = ["hertz_mindlin", "hertz_normal", "damping_coefficient", "hertz_contact_time", "sjkr_cohesion",
-           "tangential_spring", "rolling_resistance", "pair_contact", "SQRT_5_6", "ROLL_OFF", "ROLL_CDT", "ROLL_EPSD2"]
+           "tangential_spring", "rolling_resistance", "contact_law", "pair_contact", "plane_contact", "SQRT_5_6",
+           "ROLL_OFF", "ROLL_CDT", "ROLL_EPSD2"]
 
 ROLL_OFF, ROLL_CDT, ROLL_EPSD2 = 0, 1, 2
 """Rolling-resistance models (``Material.rolling_code``)."""
@@ -157,28 +158,22 @@ def rolling_resistance(wx, wy, wz, nx, ny, nz, mx, my, mz, model, mu_r, r_eff, k
 
 
 @njit(cache=True, inline="always")
-def pair_contact(dx, dy, dz, r_i, r_j, m_i, m_j, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
-                 sx, sy, sz, mx, my, mz, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
-    """Hertz–Mindlin contact of two touching spheres (LIGGGHTS 3.8, see the module docstring).
+def contact_law(nx, ny, nz, delta, r_eff, m_eff, ci, cj, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
+                sx, sy, sz, mx, my, mz, f_coh, law, roll_model, dt):
+    """Hertz–Mindlin contact of i with j given the contact's geometry (LIGGGHTS 3.8, see the module
+    docstring): the law :func:`pair_contact` and :func:`plane_contact` share.
 
-    ``d = x_i - x_j`` [m] (``|d| < r_i + r_j``), radii [m], masses [kg], ``v_i - v_j`` [m/s],
-    ``w_i``, ``w_j`` [rad/s], the tangential spring ``s`` [m] and rolling spring ``M`` [N m] of
-    the pair (i relative to j). The contact point sits at ``c_i = r_i - delta/2`` from i
-    (``c_j`` from j); the tangential velocity there is
-    ``v_t = v_r - (v_r.n) n - (c_i w_i + c_j w_j) x n``. SJKR cohesion when ``k_coh > 0``.
+    Unit normal ``n`` from j to i, overlap ``delta`` [m], effective radius and mass, lever arms
+    ``c_i``, ``c_j`` [m] from the centres to the contact point, ``v_i - v_j`` [m/s], ``w_i``, ``w_j``
+    [rad/s], the tangential spring ``s`` [m] and rolling spring ``M`` [N m] (i relative to j), the
+    SJKR cohesive pull ``f_coh`` [N] (0: none) and ``law = (Y*, G*, beta, mu, mu_r)``. The tangential
+    velocity at the contact is ``v_t = v_r - (v_r.n) n - (c_i w_i + c_j w_j) x n``. (The material
+    comes as one tuple: a call of more than 30 arguments is compiled by CPython as a call with
+    ``*args``, which numba cannot inline.)
     Returns (force on i xyz [N] (on j: its negative), torque on i xyz, torque on j xyz [N m],
     new s xyz, new M xyz).
     """
-    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
-    nx = dx / dist
-    ny = dy / dist
-    nz = dz / dist
-    rsum = r_i + r_j
-    delta = rsum - dist
-    r_eff = r_i * r_j / rsum
-    m_eff = m_i * m_j / (m_i + m_j)
-    ci = r_i - 0.5 * delta
-    cj = r_j - 0.5 * delta
+    y_star, g_star, beta, mu, mu_r = law
     vn = vrx * nx + vry * ny + vrz * nz
     wrx = ci * wix + cj * wjx
     wry = ci * wiy + cj * wjy
@@ -189,7 +184,7 @@ def pair_contact(dx, dy, dz, r_i, r_j, m_i, m_j, vrx, vry, vrz, wix, wiy, wiz, w
     k_n, k_t, gamma_n, gamma_t = hertz_mindlin(delta, r_eff, m_eff, y_star, g_star, beta)
     fn = k_n * delta - gamma_n * vn
     fn_abs = abs(fn)
-    fn = fn - sjkr_cohesion(dist, r_i, r_j, k_coh) if k_coh > 0.0 else fn
+    fn = fn - f_coh
     ftx, fty, ftz, sx, sy, sz = tangential_spring(vtx, vty, vtz, nx, ny, nz, sx, sy, sz, k_t, gamma_t, mu,
                                                   fn_abs, dt)
     # torque of F_t on i: -c_i n x F_t ; on j: -c_j n x F_t ; rolling resistance: +M_r on i, -M_r on j
@@ -200,3 +195,42 @@ def pair_contact(dx, dy, dz, r_i, r_j, m_i, m_j, vrx, vry, vrz, wix, wiy, wiz, w
                                                    roll_model, mu_r, r_eff, k_n, delta, k_t, fn_abs, dt)
     return (fn * nx + ftx, fn * ny + fty, fn * nz + ftz, -ci * tx + mrx, -ci * ty + mry, -ci * tz + mrz,
             -cj * tx - mrx, -cj * ty - mry, -cj * tz - mrz, sx, sy, sz, mx, my, mz)
+
+
+@njit(cache=True, inline="always")
+def pair_contact(dx, dy, dz, r_i, r_j, m_i, m_j, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
+                 sx, sy, sz, mx, my, mz, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """Hertz–Mindlin contact of two touching spheres (:func:`contact_law`).
+
+    ``d = x_i - x_j`` [m] (``|d| < r_i + r_j``), radii [m], masses [kg], ``v_i - v_j`` [m/s],
+    ``w_i``, ``w_j`` [rad/s], the tangential spring ``s`` [m] and rolling spring ``M`` [N m] of
+    the pair (i relative to j). The contact point sits at ``c_i = r_i - delta/2`` from i
+    (``c_j`` from j); ``R* = r_i r_j / (r_i + r_j)``, ``m* = m_i m_j / (m_i + m_j)``. SJKR cohesion
+    when ``k_coh > 0``. Returns (force on i xyz [N] (on j: its negative), torque on i xyz, torque
+    on j xyz [N m], new s xyz, new M xyz).
+    """
+    dist = math.sqrt(dx * dx + dy * dy + dz * dz)
+    rsum = r_i + r_j
+    delta = rsum - dist
+    f_coh = sjkr_cohesion(dist, r_i, r_j, k_coh) if k_coh > 0.0 else 0.0
+    return contact_law(dx / dist, dy / dist, dz / dist, delta, r_i * r_j / rsum, m_i * m_j / (m_i + m_j),
+                       r_i - 0.5 * delta, r_j - 0.5 * delta, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
+                       sx, sy, sz, mx, my, mz, f_coh, (y_star, g_star, beta, mu, mu_r), roll_model, dt)
+
+
+@njit(cache=True, inline="always")
+def plane_contact(nx, ny, nz, delta, d, r, m, ux, uy, uz, wx, wy, wz, sx, sy, sz, mx, my, mz,
+                  y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
+    """Hertz–Mindlin contact of a sphere with a plane (:func:`contact_law` with ``R* = r``,
+    ``m* = m``, ``c_i = r - delta/2``, the plane not turning).
+
+    Unit normal ``n`` from the plane to the sphere, overlap ``delta`` [m], centre distance ``d``
+    [m] (for SJKR cohesion, ``k_coh > 0``), radius and mass, the sphere's velocity relative to the
+    plane ``u`` [m/s] and spin ``w`` [rad/s], springs ``s`` [m], ``M`` [N m].
+    Returns (force xyz [N], torque xyz [N m] on the sphere, new s xyz, new M xyz).
+    """
+    f_coh = sjkr_cohesion(d, r, 0.0, k_coh) if k_coh > 0.0 else 0.0
+    fx, fy, fz, tx, ty, tz, _, _, _, sx, sy, sz, mx, my, mz = contact_law(
+        nx, ny, nz, delta, r, m, r - 0.5 * delta, 0.0, ux, uy, uz, wx, wy, wz, 0.0, 0.0, 0.0,
+        sx, sy, sz, mx, my, mz, f_coh, (y_star, g_star, beta, mu, mu_r), roll_model, dt)
+    return fx, fy, fz, tx, ty, tz, sx, sy, sz, mx, my, mz

@@ -360,8 +360,9 @@ class DEM:
         self.rstart, self.rpos = rstart, rpos
         self.jrow = np.zeros((self.nbr.size, 6))  # zero: no pair touches until a pair pass says so
         self._slot = np.empty((2, self.nbr.size), np.int32)  # pair-pass scratch: touching pairs, compacted
-        if getattr(self, "_scratch", None) is None:
+        if getattr(self, "_scratch", None) is None:  # (the pair pass's and the planar walls' staged blocks)
             self._scratch = np.empty((numba.config.NUMBA_NUM_THREADS, K.pair_scratch_size()))
+            self._wslot = np.empty((numba.config.NUMBA_NUM_THREADS, 3, K.LAW_BLOCK), np.uint64)
         self._mkey_new = np.full_like(self.mkey, -1)
         self._mhist_new = np.zeros_like(self.mhist)
         self._mnorm_new = np.zeros_like(self.mnorm)
@@ -401,8 +402,8 @@ class DEM:
         wc, far, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
                                           self.body, self.rstart, self.jrow, self.wall_p, self.wall_n, self.wall_v,
                                           self.wnear, self.wstart, self.whist, self.wtouch, self.force, self.torque,
-                                          self.gravity, y_star, g_star, beta, mu, mu_r, roll, k_coh, servo, self.dt,
-                                          half, self.ref, self.skin)
+                                          self.gravity, self._scratch, self._wslot, y_star, g_star, beta, mu, mu_r,
+                                          roll, k_coh, servo, self.dt, half, self.ref, self.skin)
         if len(self.bmass):
             far += self._clump_step(half, half == 1.0)
         if self.servo is not None:
