@@ -266,7 +266,7 @@ of slot a (unsigned indices, as in ``pair_forces``).
 
 @njit(cache=True, parallel=True)
 def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fadd, tadd, force, torque, jrow,
-                slot, scratch, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period, dt):
+                jtouch, slot, scratch, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period, dt):
     """Forces of every listed pair (``pair_contact``): summed into grain i's ``force``/``torque``,
     and written for grain j to the pair's row of ``jrow`` (laid out in the order the gather reads it).
 
@@ -275,7 +275,9 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
     torque of its pairs in list order; pair k writes ``jrow[rpos[k]]`` = (force on j, torque on
     j) (n_pairs, 6) [N], [N m], the rows of grain j being ``rstart[j]:rstart[j + 1]`` (see
     ``gather_and_kick``). Rows of pairs that do not touch are zero (zeroed once, when the pair
-    separates), so the gather sums them without a test. A parallel iteration takes
+    separates), so the gather sums them without a test; ``jtouch`` (n_pairs,) uint8 is ``touch`` in
+    the order of the rows (``jtouch[rpos[k]] = touch[k]``; the gather skips the grains none of whose
+    rows touch). A parallel iteration takes
     ``ROW_BLOCK`` rows; their touching pairs are evaluated ``LAW_BLOCK`` at a time.
     Scratch (nothing is allocated inside the parallel loop: page faults there serialise the
     threads): ``slot`` (2, n_pairs) int32, ``scratch`` (threads, ``pair_scratch_size()``) float64,
@@ -326,6 +328,7 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
                         for c in range(6):
                             jrow[rpos_u[k], c] = 0.0
                     touch[k] = t
+                    jtouch[rpos_u[k]] = t
         touching[b] = m
         # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
         S = scratch[numba.get_thread_id()]
@@ -479,7 +482,7 @@ def _flush_walls(m, S, wslot, whist, force, torque, wall_n, servo, y_star, g_sta
 
 
 @njit(cache=True, parallel=True)
-def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow,
+def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, jtouch,
                     wall_p, wall_n, wall_v, wnear, wstart, whist, wtouch, force, torque, gravity, scratch, wslot,
                     y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref, skin):
     """Add to ``force``/``torque`` (which ``pair_forces`` left holding each grain's pairs as i and
@@ -487,9 +490,10 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow,
     then ``v += half dt F/m``, ``w += half dt T/I``.
 
     Grain p sums ``jrow[rstart[p]:rstart[p + 1]]`` in order (rows of pairs that do not touch are
-    zero), then its walls in increasing wall index, then gravity. Spheres of clumps
-    (``body[i] >= 0``) get no gravity and no kick here: the clump integrator sums them. ``servo``
-    is a wall index (or -1) whose normal load from the grains is returned (summed per
+    zero; none is read where ``jtouch`` says that none of them touches), then its walls in
+    increasing wall index, then gravity. Spheres of clumps (``body[i] >= 0``) get no gravity and
+    no kick here: the clump integrator sums them. ``servo`` is a wall index (or -1) whose normal
+    load from the grains is returned (summed per
     ``GATHER_BLOCK`` of grains, the blocks in order: the same at any thread count).
 
     With ``half = 1`` (the second half kick of this step fused with the first of the next)
@@ -526,7 +530,11 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow,
             tx = torque[i, 0]
             ty = torque[i, 1]
             tz = torque[i, 2]
-            for q in range(rstart_u[i], rstart_u[i + _U(1)]):
+            q0, q1 = rstart_u[i], rstart_u[i + _U(1)]
+            live = np.uint8(0)
+            for q in range(q0, q1):
+                live |= jtouch[q]
+            for q in range(q0, q1 if live else q0):  # (while grains fall freely, most have no contact)
                 fx += jrow[q, 0]
                 fy += jrow[q, 1]
                 fz += jrow[q, 2]

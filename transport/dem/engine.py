@@ -304,7 +304,7 @@ class DEM:
         order, cid = L.cell_order(self.pos, lo, cell, dims)
         # what is rebuilt below is freed before the new list exists (the old list's rows and
         # history stay until the history is carried)
-        self.jrow = self._slot = self.rstart = self.rpos = self.touch = self.ref = None
+        self.jrow = self.jtouch = self._slot = self.rstart = self.rpos = self.touch = self.ref = None
         old_index = None
         if old is not None and old[2].size:  # storage row of each grain id in the old list
             old_index = np.full(max(self.next_pid, 1), -1, np.int64)
@@ -359,6 +359,8 @@ class DEM:
         """The reverse index and the per-pair force rows of the current list, and the mesh scratch."""
         self.rstart, self.rpos = rstart, rpos
         self.jrow = np.zeros((self.nbr.size, 6))  # zero: no pair touches until a pair pass says so
+        self.jtouch = np.zeros(self.nbr.size, np.uint8)  # touch in the order of the rows
+        self.jtouch[rpos] = self.touch
         self._slot = np.empty((2, self.nbr.size), np.int32)  # pair-pass scratch: touching pairs, compacted
         if getattr(self, "_scratch", None) is None:  # (the pair pass's and the planar walls' staged blocks)
             self._scratch = np.empty((numba.config.NUMBA_NUM_THREADS, K.pair_scratch_size()))
@@ -396,14 +398,14 @@ class DEM:
             self.mnorm, self._mnorm_new = self._mnorm_new, self.mnorm
         # pairs as i, plus fadd/tadd, into force/torque; pairs as j into jrow
         pc = K.pair_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.start, self.nbr, self.rpos,
-                           self.hist, self.touch, fadd, tadd, self.force, self.torque, self.jrow, self._slot,
-                           self._scratch, y_star, g_star, beta, mu, mu_r, roll, k_coh, self.period, self.dt)
+                           self.hist, self.touch, fadd, tadd, self.force, self.torque, self.jrow, self.jtouch,
+                           self._slot, self._scratch, y_star, g_star, beta, mu, mu_r, roll, k_coh, self.period, self.dt)
         servo = -1 if self.servo is None else self.servo.wall
         wc, far, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
-                                          self.body, self.rstart, self.jrow, self.wall_p, self.wall_n, self.wall_v,
-                                          self.wnear, self.wstart, self.whist, self.wtouch, self.force, self.torque,
-                                          self.gravity, self._scratch, self._wslot, y_star, g_star, beta, mu, mu_r,
-                                          roll, k_coh, servo, self.dt, half, self.ref, self.skin)
+                                          self.body, self.rstart, self.jrow, self.jtouch, self.wall_p, self.wall_n,
+                                          self.wall_v, self.wnear, self.wstart, self.whist, self.wtouch, self.force,
+                                          self.torque, self.gravity, self._scratch, self._wslot, y_star, g_star, beta,
+                                          mu, mu_r, roll, k_coh, servo, self.dt, half, self.ref, self.skin)
         if len(self.bmass):
             far += self._clump_step(half, half == 1.0)
         if self.servo is not None:

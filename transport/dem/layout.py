@@ -39,7 +39,8 @@ The neighbour list (``LIST_ARRAYS``)::
 Rebuilt from these (not written to checkpoints): the reverse index ``rstart`` (n + 1) int64,
 ``rpos`` (p,) int32 (the slot of pair k among the pairs of its second grain) and the force rows
 ``jrow`` (p, 6) float64 [N], [N m] (force and torque on the second grain, in that order; zero
-while a pair does not touch: every touching row is rewritten by the next pair pass).
+while a pair does not touch: every touching row is rewritten by the next pair pass), and ``jtouch``
+(p,) uint8, ``touch`` in the order of those rows.
 """
 
 from __future__ import annotations
