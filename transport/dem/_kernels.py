@@ -177,9 +177,10 @@ def _pair_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
         S[_F_SX * B + a] = sx
         S[_F_SY * B + a] = sy
         S[_F_SZ * B + a] = sz
-        S[_F_MX * B + a] = mx
-        S[_F_MY * B + a] = my
-        S[_F_MZ * B + a] = mz
+        if roll_model == ROLL_EPSD2:  # (a constant here: the only model with a rolling spring)
+            S[_F_MX * B + a] = mx
+            S[_F_MY * B + a] = my
+            S[_F_MZ * B + a] = mz
 
 
 @njit(cache=True, inline="always")
@@ -205,10 +206,10 @@ def _stage_pair(S, a, i, j, dx, dy, dz, vel, omega, radius, mass, hist, k):
     S[_F_SX * B + a] = hist[k, 0]
     S[_F_SY * B + a] = hist[k, 1]
     S[_F_SZ * B + a] = hist[k, 2]
-    rolling = hist.shape[1] == 6
-    S[_F_MX * B + a] = hist[k, 3] if rolling else 0.0
-    S[_F_MY * B + a] = hist[k, 4] if rolling else 0.0
-    S[_F_MZ * B + a] = hist[k, 5] if rolling else 0.0
+    if hist.shape[1] == 6:  # (a rolling spring: epsd2; without one the law neither reads nor writes it)
+        S[_F_MX * B + a] = hist[k, 3]
+        S[_F_MY * B + a] = hist[k, 4]
+        S[_F_MZ * B + a] = hist[k, 5]
 
 
 @njit(cache=True, inline="always")
@@ -415,9 +416,10 @@ def _wall_loop(m, S, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, dt):
         S[_W_SX * B + a] = sx
         S[_W_SY * B + a] = sy
         S[_W_SZ * B + a] = sz
-        S[_W_MX * B + a] = mx
-        S[_W_MY * B + a] = my
-        S[_W_MZ * B + a] = mz
+        if roll_model == ROLL_EPSD2:
+            S[_W_MX * B + a] = mx
+            S[_W_MY * B + a] = my
+            S[_W_MZ * B + a] = mz
 
 
 @njit(cache=True, inline="always")
@@ -440,10 +442,10 @@ def _stage_wall(S, a, i, w, e, nx_, ny_, nz_, delta, d, vel, omega, radius, mass
     S[_W_SX * B + a] = whist[e, 0]
     S[_W_SY * B + a] = whist[e, 1]
     S[_W_SZ * B + a] = whist[e, 2]
-    rolling = whist.shape[1] == 6
-    S[_W_MX * B + a] = whist[e, 3] if rolling else 0.0
-    S[_W_MY * B + a] = whist[e, 4] if rolling else 0.0
-    S[_W_MZ * B + a] = whist[e, 5] if rolling else 0.0
+    if whist.shape[1] == 6:  # (a rolling spring: epsd2; without one the law neither reads nor writes it)
+        S[_W_MX * B + a] = whist[e, 3]
+        S[_W_MY * B + a] = whist[e, 4]
+        S[_W_MZ * B + a] = whist[e, 5]
 
 
 @njit(cache=True, inline="always")
