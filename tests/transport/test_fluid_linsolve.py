@@ -73,7 +73,7 @@ def test_bicgstab_solves_nonsymmetric():
 
 
 def test_same_bits_at_one_and_two_threads(poisson):
-    """Blocked dot products and a fixed block count in the smoother: the thread count cannot change a bit."""
+    """Blocked dot products and rows summed on one thread each: the thread count cannot change a bit."""
     A, b, amg = poisson
     B = _convection_diffusion(16)
     c = np.random.default_rng(4).standard_normal(B.shape[0])
@@ -94,7 +94,8 @@ def test_same_bits_at_one_and_two_threads(poisson):
 
 
 def test_hierarchy_is_reproducible_and_leaves_random_state(poisson):
-    """pyamg's spectral-radius estimate draws from np.random: seeded, rebuilt hierarchies match bit for bit."""
+    """Rebuilt hierarchies match bit for bit (a resumed run rebuilds the same preconditioner), and building
+    one leaves the caller's np.random state alone (smoothed aggregation, tried, drew from it)."""
     A, _, amg = poisson
     np.random.seed(123)
     state = np.random.get_state()[1].copy()

@@ -11,11 +11,12 @@ scipy's; with unsigned ones it matches it.
 
 Every result is independent of the thread count: a row's sum runs in index order on one
 thread, dot products add fixed blocks of ``BLOCK`` entries in block order, and the smoother
-is a hybrid Gauss–Seidel over a fixed number of row blocks (``n_blocks`` per level, not
-per thread): inside a block a true Gauss–Seidel sweep, across blocks the values from
-before the sweep (Jacobi), as hypre's hybrid smoother (Yang & Henson 2002, *Appl. Numer.
-Math.* 41, 155). A forward sweep before and a backward sweep after the coarse-grid
-correction keep the V-cycle symmetric, so CG may use it.
+is Gauss–Seidel over a fixed number of row blocks (``n_blocks`` per level, not per thread):
+inside a block a true Gauss–Seidel sweep, across blocks the values from before the sweep
+(Jacobi), as hypre's hybrid smoother (Yang & Henson 2002, *Appl. Numer. Math.* 41, 155).
+``amg.py`` passes one block per level (a true, serial sweep): more blocks failed on meshes
+whose strongly coupled cells lie far apart in the cell order. A forward sweep before and a
+backward sweep after the coarse-grid correction keep the V-cycle symmetric, so CG may use it.
 """
 
 from __future__ import annotations

@@ -1,14 +1,14 @@
 """The AMG preconditioner of the pressure equation, rebuilt on a fixed step schedule.
 
-Smoothed-aggregation AMG from pyamg builds the hierarchy (aggregates, P, R = Pᵀ, coarse
-matrices); the V-cycle and the CG around it run compiled (``_linsolve``): one forward hybrid
+Classical (Ruge–Stüben) AMG from pyamg builds the hierarchy (coarsening, P, R, coarse
+matrices); the V-cycle and the CG around it run compiled (``_linsolve``): one forward
 Gauss–Seidel sweep before and one backward sweep after each coarse-grid correction, a
 symmetric V-cycle and so a valid preconditioner for CG, and a dense inverse on the coarsest
-level. On the 50k-cell benchmark (benchmarks/fluid_piso_step.py) smoothed aggregation's
-operator complexity is 1.50 against 2.69 for classical (Ruge–Stüben) AMG, so a cycle costs
-2.4 ms against 4.2 ms; it needs 13 CG iterations to 1e-10 from zero against 10, and the
-PISO step is 15–20 ms faster with it. (With pyamg's own Python cycle classical AMG had been
-the faster: 58 ms against 104–123 ms to 1e-10.)
+level (at most ``max_coarse`` = 500 rows). Tried and dropped (docs/performance.md, session 5):
+smoothed aggregation, whose cheaper cycle won on the 50k-cell hexahedral benchmark but needed
+35–230 CG iterations per solve on the layered fracture mesh (thin prisms: strongly anisotropic);
+and a hybrid Gauss–Seidel over row blocks (Jacobi between blocks, for threads), which on that
+mesh (strongly coupled cells far apart in the cell order) made a 3-D fluid step 20× slower.
 The hierarchy is built from the matrix of one step and reused for the next
 ``rebuild_every - 1`` steps (an older hierarchy only costs iterations, never
 accuracy), or sooner when a solve with it needs more than 100 CG iterations (the
@@ -26,25 +26,15 @@ from . import _linsolve as K
 
 __all__ = ["ScheduledAMG"]
 
-#: smoother blocks: one (true Gauss–Seidel) below this many rows, else an even number of about this size
-GS_BLOCK_ROWS = 4096
-
 
 def _hierarchy(A):
     import pyamg
 
-    # pyamg's spectral-radius estimate (the prolongation smoother's weight) starts from np.random.rand:
-    # seeded here, and the caller's random state restored, the same matrix gives the same hierarchy
-    state = np.random.get_state()
-    np.random.seed(0)
-    try:
-        return pyamg.smoothed_aggregation_solver(A, max_coarse=500)
-    finally:
-        np.random.set_state(state)
+    return pyamg.ruge_stuben_solver(A, max_coarse=500)
 
 
 def _flatten(ml):
-    """The hierarchy as the flat arrays ``_amg_kernels.vcycle`` takes (a tuple in its argument order)."""
+    """The hierarchy as the flat arrays ``_linsolve.vcycle`` takes (a tuple in its argument order)."""
     levels = ml.levels
     L = len(levels)
     lv_n = np.array([lv.A.shape[0] for lv in levels], dtype=np.uint64)
@@ -67,8 +57,10 @@ def _flatten(ml):
     R = pack([lv.R for lv in levels[:-1]])
     coarse = np.ascontiguousarray(np.linalg.inv(levels[-1].A.toarray())).ravel()
     vofs = np.concatenate([[0], np.cumsum(lv_n)[:-1]]).astype(np.uint64)
-    blocks = np.array([1 if n < 2 * GS_BLOCK_ROWS else 2 * (int(n) // (2 * GS_BLOCK_ROWS)) for n in lv_n],
-                      dtype=np.uint64)
+    # one block per level: a true Gauss-Seidel sweep. Hybrid blocks (Jacobi across them) made CG take
+    # 40-230 iterations on the layered fracture mesh, whose strongly coupled cells (across the gap) lie
+    # far apart in the cell order; see docs/performance.md
+    blocks = np.ones(L, dtype=np.uint64)
     total = int(lv_n.sum())
     work = tuple(np.zeros(total) for _ in range(4))
     return (lv_n, *A, *P, *R, coarse, vofs, blocks, *work), L
