@@ -102,7 +102,7 @@ def test_hierarchy_is_reproducible_and_leaves_random_state(poisson):
     other = ScheduledAMG(10)
     other.for_step(A, 0)
     assert np.array_equal(np.random.get_state()[1], state)
-    for a, b in zip(amg._flat[:-4], other._flat[:-4]):  # the last four are work vectors
+    for a, b in zip(amg._levels, other._levels):
         assert a.dtype == b.dtype and np.array_equal(a, b)
 
 

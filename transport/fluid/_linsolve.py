@@ -1,9 +1,8 @@
 """Compiled preconditioned CG with an AMG V-cycle (numba; arrays and scalars only).
 
 The hierarchy is flattened: level ``l``'s CSR arrays are slices of one array per kind,
-``ptr[pofs[l]:pofs[l] + n_l + 1]`` (local offsets), ``idx`` / ``val`` from ``nofs[l]``;
-work vectors of level ``l`` start at ``vofs[l]``. The coarsest level is solved by a dense
-inverse.
+``ptr[po[l]:po[l] + n_l + 1]`` (local offsets), ``idx`` / ``val`` from ``no[l]``; work vectors
+of level ``l`` start at ``vofs[l]``. The coarsest level is solved by a dense inverse.
 
 Indices are unsigned (``uint64`` offsets and row pointers, ``uint32`` column indices): numba
 checks every signed index for a negative wrap, which made a CSR product twice as slow as
@@ -11,12 +10,10 @@ scipy's; with unsigned ones it matches it.
 
 Every result is independent of the thread count: a row's sum runs in index order on one
 thread, dot products add fixed blocks of ``BLOCK`` entries in block order, and the smoother
-is Gauss–Seidel over a fixed number of row blocks (``n_blocks`` per level, not per thread):
-inside a block a true Gauss–Seidel sweep, across blocks the values from before the sweep
-(Jacobi), as hypre's hybrid smoother (Yang & Henson 2002, *Appl. Numer. Math.* 41, 155).
-``amg.py`` passes one block per level (a true, serial sweep): more blocks failed on meshes
-whose strongly coupled cells lie far apart in the cell order. A forward sweep before and a
-backward sweep after the coarse-grid correction keep the V-cycle symmetric, so CG may use it.
+is a serial Gauss–Seidel sweep (a hybrid sweep over row blocks, Jacobi between them, was tried
+for threads and failed on meshes whose strongly coupled cells lie far apart in the cell
+order: ``amg.py``). A forward sweep before and a backward sweep after the coarse-grid
+correction keep the V-cycle symmetric, so CG may use it.
 """
 
 from __future__ import annotations
@@ -36,12 +33,18 @@ def _ordered_sum(part):
     return s
 
 
+@njit(cache=True, inline="always")
+def _blocks(n):
+    """``(n, BLOCK, number of blocks)`` as uint64 for a blocked reduction over ``n`` entries."""
+    n = np.uint64(n)
+    bs = np.uint64(BLOCK)
+    return n, bs, (n + bs - np.uint64(1)) // bs
+
+
 @njit(cache=True, parallel=True)
 def dot(a, b):
     """``a . b``, summed in fixed blocks (the same bits at any thread count)."""
-    n = np.uint64(a.shape[0])
-    bs = np.uint64(BLOCK)
-    nb = (n + bs - np.uint64(1)) // bs
+    n, bs, nb = _blocks(a.shape[0])
     part = np.zeros(nb)
     for k in prange(nb):
         lo = np.uint64(k) * bs
@@ -55,9 +58,7 @@ def dot(a, b):
 @njit(cache=True, parallel=True)
 def _cg_update(x, r, p, Ap, alpha):
     """``x += alpha p``, ``r -= alpha Ap``; returns ``r . r`` (blocked as :func:`dot`)."""
-    n = np.uint64(x.shape[0])
-    bs = np.uint64(BLOCK)
-    nb = (n + bs - np.uint64(1)) // bs
+    n, bs, nb = _blocks(x.shape[0])
     part = np.zeros(nb)
     for k in prange(nb):
         lo = np.uint64(k) * bs
@@ -103,34 +104,27 @@ def _residual(ptr, idx, val, po, no, n, x, b, r, o):
         r[o + i] = b[o + i] - s
 
 
-@njit(cache=True, parallel=True)
-def _hybrid_gs(ptr, idx, val, po, no, n, x, x_old, b, o, n_blocks, backward):
-    """One hybrid Gauss–Seidel sweep on one level: exact inside each of ``n_blocks`` row blocks."""
-    for i in range(n):
-        x_old[o + i] = x[o + i]
-    for blk in prange(n_blocks):
-        bu = np.uint64(blk)
-        lo = bu * n // n_blocks
-        hi = (bu + np.uint64(1)) * n // n_blocks
-        for t in range(hi - lo):
-            i = hi - np.uint64(1) - np.uint64(t) if backward else lo + np.uint64(t)
-            s = 0.0
-            d = 0.0
-            for jj in range(ptr[po + i], ptr[po + i + np.uint64(1)]):
-                j = np.uint64(idx[no + jj])
-                if j == i:
-                    d = val[no + jj]
-                elif lo <= j < hi:
-                    s += val[no + jj] * x[o + j]
-                else:
-                    s += val[no + jj] * x_old[o + j]
-            if d != 0.0:
-                x[o + i] = (b[o + i] - s) / d
+@njit(cache=True)
+def _gauss_seidel(ptr, idx, val, po, no, n, x, b, o, backward):
+    """One Gauss–Seidel sweep on one level (rows in order, or in reverse when ``backward``)."""
+    one = np.uint64(1)
+    for t in range(n):
+        i = n - one - t if backward else t
+        s = 0.0
+        d = 0.0
+        for jj in range(ptr[po + i], ptr[po + i + one]):
+            j = np.uint64(idx[no + jj])
+            if j == i:
+                d = val[no + jj]
+            else:
+                s += val[no + jj] * x[o + j]
+        if d != 0.0:
+            x[o + i] = (b[o + i] - s) / d
 
 
 @njit(cache=True)
 def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no,
-           q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, n_blocks, wx, wb, wr, wo):
+           q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, wx, wb, wr):
     """``z = M r``: one V-cycle from a zero guess (``q`` is the restriction R, ``p`` the prolongation P)."""
     L = lv_n.shape[0]
     n0 = lv_n[0]  # every size and offset is uint64
@@ -141,7 +135,7 @@ def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_p
         n = lv_n[lv]
         for i in range(n):
             wx[o + i] = 0.0
-        _hybrid_gs(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wo, wb, o, n_blocks[lv], False)
+        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, o, False)
         _residual(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, wr, o)
         _matvec(q_ptr, q_idx, q_val, q_po[lv], q_no[lv], lv_n[lv + 1], wr, o, wb, vofs[lv + 1], 0.0)
     o = vofs[L - 1]
@@ -155,14 +149,14 @@ def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_p
         o = vofs[lv]
         n = lv_n[lv]
         _matvec(p_ptr, p_idx, p_val, p_po[lv], p_no[lv], n, wx, vofs[lv + 1], wx, o, 1.0)
-        _hybrid_gs(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wo, wb, o, n_blocks[lv], True)
+        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, o, True)
     for i in range(n0):
         z[i] = wx[i]
 
 
 @njit(cache=True)
 def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val,
-        p_po, p_no, q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, n_blocks, wx, wb, wr, wo):
+        p_po, p_no, q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, wx, wb, wr):
     """Preconditioned CG on ``A x = b`` in place of ``x``; stops at ``|r| <= max(rtol |b|, atol)``.
 
     Returns the iteration count, or -1 when ``maxiter`` is reached (``x`` then holds the last iterate).
@@ -179,7 +173,7 @@ def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_p
     if np.sqrt(dot(r, r)) <= tol:
         return 0
     vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no, q_ptr, q_idx, q_val,
-           q_po, q_no, coarse_inv, vofs, n_blocks, wx, wb, wr, wo)
+           q_po, q_no, coarse_inv, vofs, wx, wb, wr)
     p = z.copy()
     rz = dot(r, z)
     for k in range(1, maxiter + 1):
@@ -188,7 +182,7 @@ def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_p
         if np.sqrt(_cg_update(x, r, p, Ap, alpha)) <= tol:
             return k
         vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no, q_ptr, q_idx, q_val,
-               q_po, q_no, coarse_inv, vofs, n_blocks, wx, wb, wr, wo)
+               q_po, q_no, coarse_inv, vofs, wx, wb, wr)
         rz_new = dot(r, z)
         _cg_direction(p, z, rz_new / rz)
         rz = rz_new

@@ -34,9 +34,9 @@ def _hierarchy(A):
 
 
 def _flatten(ml):
-    """The hierarchy as the flat arrays ``_linsolve.vcycle`` takes (a tuple in its argument order)."""
+    """The hierarchy as the flat arrays ``_linsolve.vcycle`` takes, then its work vectors: two tuples in
+    its argument order."""
     levels = ml.levels
-    L = len(levels)
     lv_n = np.array([lv.A.shape[0] for lv in levels], dtype=np.uint64)
 
     def pack(mats):
@@ -57,13 +57,8 @@ def _flatten(ml):
     R = pack([lv.R for lv in levels[:-1]])
     coarse = np.ascontiguousarray(np.linalg.inv(levels[-1].A.toarray())).ravel()
     vofs = np.concatenate([[0], np.cumsum(lv_n)[:-1]]).astype(np.uint64)
-    # one block per level: a true Gauss-Seidel sweep. Hybrid blocks (Jacobi across them) made CG take
-    # 40-230 iterations on the layered fracture mesh, whose strongly coupled cells (across the gap) lie
-    # far apart in the cell order; see docs/performance.md
-    blocks = np.ones(L, dtype=np.uint64)
-    total = int(lv_n.sum())
-    work = tuple(np.zeros(total) for _ in range(4))
-    return (lv_n, *A, *P, *R, coarse, vofs, blocks, *work), L
+    work = tuple(np.zeros(int(lv_n.sum())) for _ in range(3))
+    return (lv_n, *A, *P, *R, coarse, vofs), work
 
 
 class ScheduledAMG:
@@ -85,12 +80,12 @@ class ScheduledAMG:
 
     def _set(self, ml) -> None:
         self.ml = ml
-        self._flat, _ = _flatten(ml)
+        self._levels, self._work = _flatten(ml)
 
     def vcycle(self, b: np.ndarray) -> np.ndarray:
         """``M b``: one V-cycle from a zero guess."""
         z = np.empty(len(b))
-        K.vcycle(np.ascontiguousarray(b, dtype=np.float64), z, *self._flat)
+        K.vcycle(np.ascontiguousarray(b, dtype=np.float64), z, *self._levels, *self._work)
         return z
 
     def solve(self, A: sp.csr_matrix, b: np.ndarray, x0: np.ndarray, *, rtol: float, atol: float = 0.0,
@@ -101,7 +96,7 @@ class ScheduledAMG:
         """
         x = np.array(x0, dtype=np.float64)
         its = K.pcg(A.indptr.astype(np.uint64), A.indices.astype(np.uint32), A.data, np.ascontiguousarray(b, float), x,
-                    float(rtol), float(atol), int(maxiter), *self._flat)
+                    float(rtol), float(atol), int(maxiter), *self._levels, *self._work)
         if its < 0:
             raise FloatingPointError(f"CG did not converge in {maxiter} iterations")
         return x, its
