@@ -432,7 +432,6 @@ class FluidSolver:
             Dt = self.alpha * V / (diag + h1)
             HbyA = HbyA + (Dt - D)[:, None] * gp
             D = Dt
-        S = m.face_area[:ni]
         phi_star = self._face_flux(HbyA)
         if dt is not None:  # ddt correction: old face fluxes in place of interpolated old velocities
             key = (self.n_steps, dt)
@@ -445,7 +444,7 @@ class FluidSolver:
             phi_star += self._ddt_corr
         if relax < 1.0 and U_prev is not None:  # relaxation correction (Majumdar 1988)
             phi_prev = flux_prev[:ni] / (rho * a_int)
-            phi_star += (1.0 - relax) * (phi_prev - np.einsum("fc,fc->f", interpolate(m, U_prev), S))
+            phi_star += (1.0 - relax) * (phi_prev - self._face_flux(U_prev))
         mstar_int = rho * a_int * phi_star
         Sb = m.face_area[ni:]
         mstar_b = np.zeros(m.n_faces - ni)
