@@ -75,10 +75,15 @@ def main(argv=None):
 
     A = sp.csr_matrix(s.amg.matrix, shape=(mesh.n_cells,) * 2)
     b = A @ np.random.default_rng(0).standard_normal(A.shape[0])
-    kinds = {
-        "smoothed aggregation (used)": amg_mod._hierarchy,
-        "classical (Ruge-Stuben)": lambda A: pyamg.ruge_stuben_solver(A, max_coarse=500),
-    }
+    def smoothed_aggregation(A):  # tried in session 5 (docs/performance.md); its weight estimate is random
+        state = np.random.get_state()
+        np.random.seed(0)
+        try:
+            return pyamg.smoothed_aggregation_solver(A, max_coarse=500)
+        finally:
+            np.random.set_state(state)
+
+    kinds = {"classical (Ruge-Stuben, used)": amg_mod._hierarchy, "smoothed aggregation": smoothed_aggregation}
     for kind, make in kinds.items():
         builds, solves = [], []
         for _ in range(5):

@@ -11,7 +11,8 @@ both gaps, hexahedra in the junction) for the 3-D solver (``transport.fluid``), 
 10 DEM steps of 3.2e-6 s (the quick example's automatic DEM step). A coupled run changes the void
 fraction at every fluid step, so each timed step first sets a new void fraction: a 2 % dip of
 alpha drifting along the main fracture. Prints cells, median time per fluid step, the fluid time
-per simulated second (at 31 250 fluid steps per second) and the ratio. Measures, does not assert.
+per simulated second (at 31 250 fluid steps per second), the ratio, and the 3-D solver's CG
+iterations per pressure solve. Measures, does not assert.
 """
 
 from __future__ import annotations
@@ -98,9 +99,11 @@ def main(argv=None):
                          convection="upwind")
     vx = fv.cell_centre[:, 0]
 
+    iterations = []
+
     def volume_step(k):
         solver.set_void_fraction(_dip(vx, k))
-        solver.step(DT)
+        iterations.append(solver.step(DT).pressure_iterations)
 
     v_med, v_min, v_max = _median_step(volume_step, args.steps)
     per_second = 1.0 / DT
@@ -112,6 +115,7 @@ def main(argv=None):
     print(f"| 3-D ({args.layers} layers; mesh built in {t_mesh:.0f} s) | {fv.n_cells} | {v_med:.3f} "
           f"({v_min:.3f}-{v_max:.3f}) | {v_med * per_second / 3600:.1f} |")
     print(f"\n3-D / gap time per fluid step: {v_med / g_med:.0f}x")
+    print("3-D CG iterations per pressure solve, step by step: " + "; ".join(map(str, iterations)))
 
 
 if __name__ == "__main__":
