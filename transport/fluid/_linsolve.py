@@ -105,26 +105,25 @@ def _residual(ptr, idx, val, po, no, n, x, b, r, o):
 
 
 @njit(cache=True)
-def _gauss_seidel(ptr, idx, val, po, no, n, x, b, o, backward):
-    """One Gauss–Seidel sweep on one level (rows in order, or in reverse when ``backward``)."""
+def _gauss_seidel(ptr, idx, val, po, no, n, x, b, dinv, o, backward):
+    """One Gauss–Seidel sweep on one level (rows in order, or in reverse when ``backward``).
+
+    ``x_i += (b_i - sum_j a_ij x_j) dinv_i`` over the whole row, the diagonal included: the same update as
+    ``x_i = (b_i - sum_{j != i} a_ij x_j) / a_ii`` without a test of every column (``dinv`` = 1 / a_ii, 0 on
+    a zero diagonal, which leaves that row alone).
+    """
     one = np.uint64(1)
     for t in range(n):
         i = n - one - t if backward else t
         s = 0.0
-        d = 0.0
         for jj in range(ptr[po + i], ptr[po + i + one]):
-            j = np.uint64(idx[no + jj])
-            if j == i:
-                d = val[no + jj]
-            else:
-                s += val[no + jj] * x[o + j]
-        if d != 0.0:
-            x[o + i] = (b[o + i] - s) / d
+            s += val[no + jj] * x[o + np.uint64(idx[no + jj])]
+        x[o + i] += (b[o + i] - s) * dinv[o + i]
 
 
 @njit(cache=True)
 def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no,
-           q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, wx, wb, wr):
+           q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, dinv, vofs, wx, wb, wr):
     """``z = M r``: one V-cycle from a zero guess (``q`` is the restriction R, ``p`` the prolongation P)."""
     L = lv_n.shape[0]
     n0 = lv_n[0]  # every size and offset is uint64
@@ -135,7 +134,7 @@ def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_p
         n = lv_n[lv]
         for i in range(n):
             wx[o + i] = 0.0
-        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, o, False)
+        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, dinv, o, False)
         _residual(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, wr, o)
         _matvec(q_ptr, q_idx, q_val, q_po[lv], q_no[lv], lv_n[lv + 1], wr, o, wb, vofs[lv + 1], 0.0)
     o = vofs[L - 1]
@@ -149,14 +148,14 @@ def vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_p
         o = vofs[lv]
         n = lv_n[lv]
         _matvec(p_ptr, p_idx, p_val, p_po[lv], p_no[lv], n, wx, vofs[lv + 1], wx, o, 1.0)
-        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, o, True)
+        _gauss_seidel(a_ptr, a_idx, a_val, a_po[lv], a_no[lv], n, wx, wb, dinv, o, True)
     for i in range(n0):
         z[i] = wx[i]
 
 
 @njit(cache=True)
 def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val,
-        p_po, p_no, q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, vofs, wx, wb, wr):
+        p_po, p_no, q_ptr, q_idx, q_val, q_po, q_no, coarse_inv, dinv, vofs, wx, wb, wr):
     """Preconditioned CG on ``A x = b`` in place of ``x``; stops at ``|r| <= max(rtol |b|, atol)``.
 
     Returns the iteration count, or -1 when ``maxiter`` is reached (``x`` then holds the last iterate).
@@ -173,7 +172,7 @@ def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_p
     if np.sqrt(dot(r, r)) <= tol:
         return 0
     vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no, q_ptr, q_idx, q_val,
-           q_po, q_no, coarse_inv, vofs, wx, wb, wr)
+           q_po, q_no, coarse_inv, dinv, vofs, wx, wb, wr)
     p = z.copy()
     rz = dot(r, z)
     for k in range(1, maxiter + 1):
@@ -182,7 +181,7 @@ def pcg(ptr, idx, val, b, x, rtol, atol, maxiter, lv_n, a_ptr, a_idx, a_val, a_p
         if np.sqrt(_cg_update(x, r, p, Ap, alpha)) <= tol:
             return k
         vcycle(r, z, lv_n, a_ptr, a_idx, a_val, a_po, a_no, p_ptr, p_idx, p_val, p_po, p_no, q_ptr, q_idx, q_val,
-               q_po, q_no, coarse_inv, vofs, wx, wb, wr)
+               q_po, q_no, coarse_inv, dinv, vofs, wx, wb, wr)
         rz_new = dot(r, z)
         _cg_direction(p, z, rz_new / rz)
         rz = rz_new

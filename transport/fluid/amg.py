@@ -56,9 +56,11 @@ def _flatten(ml):
     P = pack([lv.P for lv in levels[:-1]])
     R = pack([lv.R for lv in levels[:-1]])
     coarse = np.ascontiguousarray(np.linalg.inv(levels[-1].A.toarray())).ravel()
+    diag = np.concatenate([lv.A.diagonal() for lv in levels])
+    dinv = np.divide(1.0, diag, out=np.zeros_like(diag), where=diag != 0.0)  # for the smoother
     vofs = np.concatenate([[0], np.cumsum(lv_n)[:-1]]).astype(np.uint64)
     work = tuple(np.zeros(int(lv_n.sum())) for _ in range(3))
-    return (lv_n, *A, *P, *R, coarse, vofs), work
+    return (lv_n, *A, *P, *R, coarse, dinv, vofs), work
 
 
 class ScheduledAMG:
