@@ -162,6 +162,10 @@ class FluidSolver:
         self.time = 0.0
         self.n_steps = 0
         self.amg = ScheduledAMG(self.amg_rebuild_every)
+        # the steady iterations' pressure matrix lacks the transient part of a_P (rho V / dt), so its hierarchy
+        # preconditions the time steps' matrix badly (30-60 CG iterations against 6-9 on a coupled layered
+        # mesh): each kind keeps its own, and only the time steps' travels in checkpoints
+        self.amg_steady = ScheduledAMG(self.amg_rebuild_every)
         self.last_continuity = 0.0
         self._geometry()
         # boundary inflow through velocity inlets
@@ -396,9 +400,10 @@ class FluidSolver:
         return cached[2] @ U
 
     def _solve_momentum(self, A, rhs, U0):
-        if self.mesh.n_cells <= 20000:
-            lu = spla.splu(A.tocsc())
-            return lu.solve(rhs)
+        """The momentum predictor's three components by compiled BiCGSTAB (Jacobi), GMRES where it breaks down.
+
+        (Small meshes used a sparse LU until session 6: on the 7 360-cell layered mesh of a coupled run it took
+        25-30 ms a step, BiCGSTAB 0.8 ms.)"""
         from ._linsolve import bicgstab
 
         Dinv = 1.0 / A.diagonal()
@@ -461,7 +466,8 @@ class FluidSolver:
         if dt is not None:
             div += rho * V * (self.alpha - self.alpha_old) / dt
         rhs0 = -div + self._sum_b(gam_b * self.bc.pressure)
-        self.amg.for_step(A, self.n_steps)
+        amg = self.amg if dt is not None else self.amg_steady
+        amg.for_step(A, self.n_steps)
         p = self.p.copy()
         iters = []
         nonorth = self._nonorth
@@ -476,10 +482,10 @@ class FluidSolver:
             inflow = float(-np.minimum(mstar_b, 0.0).sum())
             atol = self.continuity_tol * inflow / np.sqrt(m.n_cells) if rtol is None else 0.0
             try:
-                p_new, its = self.amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=100)
+                p_new, its = amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=100)
             except FloatingPointError:  # the reused hierarchy no longer fits this matrix: rebuild, solve again
-                self.amg.for_step(A, self.n_steps, force=True)
-                p_new, its = self.amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=1000)
+                amg.for_step(A, self.n_steps, force=True)
+                p_new, its = amg.solve(A, rhs, p, rtol=tol, atol=atol, maxiter=1000)
                 its += 100
             p = p_new
             iters.append(its)
