@@ -42,10 +42,10 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from .coupling.exchange import KERNELS, kernel_balance, kernel_weights, momentum_split
+from .coupling.exchange import KERNELS, kernel_balance, kernel_grid, kernel_weights, momentum_split
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
-from .gap._locate import CentreGrid
+from .coupling.centres import CentreGrid
 from .gap.laws import parabolic_velocity, parabolic_vorticity
 
 __all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange"]
@@ -121,6 +121,7 @@ class GapModel:
         self.kernel = kernel
         self._factor = (kernel_balance(m.centre, self.cell_volume, self.kernel_width, cell_tree=self._tree)
                         if kernel_width is not None and kernel == "balanced" else None)
+        self._kernel_grid = None if kernel_width is None else kernel_grid(m.centre, self.kernel_width)
 
     def _cells(self, pos, hint):
         p = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
@@ -148,7 +149,7 @@ class GapModel:
         weights = None
         if self.kernel_width is not None:
             m = self.flow.mesh
-            weights = kernel_weights(p, m.centre, self.cell_volume, self.kernel_width, cell, cell_tree=self._tree,
+            weights = kernel_weights(p, m.centre, self.cell_volume, self.kernel_width, cell, grid=self._kernel_grid,
                                      cell_factor=self._factor)
         return GapLocation(cell, y_hat, weights)
 
@@ -272,18 +273,19 @@ class VolumeModel:
         self.kernel_width = float(kernel_width)
         self.kernel = kernel
         self._centres = cKDTree(solver.mesh.cell_centre)
+        self._grid = kernel_grid(solver.mesh.cell_centre, self.kernel_width)
         self._factor = (kernel_balance(solver.mesh.cell_centre, self.cell_volume, self.kernel_width,
                                        cell_tree=self._centres) if kernel == "balanced" else None)
 
     def locate(self, pos) -> KernelLocation:
         """The kernel matrix of grain centres ``pos`` (n, 3) [m] (a grain a hair outside the cells at a rough
         wall still has a nearest cell centre, its own cell when no centre lies within the kernel's reach)."""
-        pos = np.asarray(pos, dtype=np.float64).reshape(-1, 3)
-        _, cell = self._centres.query(pos)
-        cell = np.asarray(cell, np.int64)
+        pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
+        with _threads_for(len(pos)):
+            cell = self._grid.nearest(pos)
         m = self.solver.mesh
         return KernelLocation(cell, kernel_weights(pos, m.cell_centre, self.cell_volume, self.kernel_width, cell,
-                                                   cell_tree=self._centres, cell_factor=self._factor))
+                                                   grid=self._grid, cell_factor=self._factor))
 
     def velocity_at(self, loc: KernelLocation) -> np.ndarray:
         """``W U``, (n, 3) [m/s]: the adjoint of the spread, of the solver's current velocity."""

@@ -111,6 +111,41 @@ def test_kernel_conserves_and_gathers_the_adjoint(mesh):
                        rtol=1e-12, atol=1e-18)
 
 
+def _brute_kernel(pos, centre, cw, sigma, own):
+    """The module docstring's W by the definition: every pair's distance, no bins."""
+    r2 = ((pos[:, None, :] - centre[None, :, :]) ** 2).sum(axis=2)
+    w = np.where(r2 <= (3.0 * sigma) ** 2, cw[None, :] * np.exp(-0.5 * r2 / sigma**2), 0.0)
+    lonely = w.sum(axis=1) == 0
+    w[np.nonzero(lonely)[0], np.asarray(own)[lonely]] = 1.0
+    return w / w.sum(axis=1, keepdims=True)
+
+
+@pytest.mark.parametrize("sigma", [1e-5, 4e-4, 1e-3, 5e-3])
+def test_kernel_rows_equal_the_brute_force(mesh, sigma):
+    """The compiled bin search (``_kernel_rows``) finds every cell within 3 sigma, grains outside the cells
+    included (a kernel much narrower or wider than the cells, and one wider than the box)."""
+    from transport.coupling.exchange import kernel_grid
+
+    rng = np.random.default_rng(7)
+    pos = rng.uniform(-1e-3, 7e-3, (300, 3))
+    own = kernel_grid(mesh.cell_centre, sigma).nearest(pos)
+    brute_own = np.argmin(((pos[:, None, :] - mesh.cell_centre[None]) ** 2).sum(axis=2), axis=1)
+    assert np.array_equal(own, brute_own)
+    cw = rng.uniform(0.5, 1.5, mesh.n_cells)
+    W = kernel_weights(pos, mesh.cell_centre, mesh.cell_volume, sigma, own, cell_factor=cw).toarray()
+    ref = _brute_kernel(pos, mesh.cell_centre, mesh.cell_volume * cw, sigma, own)
+    assert np.array_equal(W != 0, ref != 0)
+    assert np.allclose(W, ref, rtol=1e-13, atol=0)
+
+
+def test_kernel_grid_must_fit_the_kernel(mesh):
+    from transport.coupling.exchange import kernel_grid
+
+    with pytest.raises(ValueError, match="reach"):
+        kernel_weights(np.zeros((1, 3)), mesh.cell_centre, mesh.cell_volume, 1e-3, [0],
+                       grid=kernel_grid(mesh.cell_centre, 1e-4))
+
+
 @pytest.mark.parametrize("bad, match", [(dict(kernel_width=0.0), "kernel_width"), (dict(n_sub=0), "n_sub"),
                                         (dict(split="semi"), "split"), (dict(min_void_fraction=1.5), "min_void")])
 def test_bad_input_is_named(mesh, bad, match):

@@ -1,9 +1,9 @@
-"""Nearest cell centre by the bin grid (transport.gap._locate) equals the brute force."""
+"""Nearest cell centre by the bin grid (transport.coupling.centres) equals the brute force."""
 
 import numpy as np
 import pytest
 
-from transport.gap._locate import CentreGrid
+from transport.coupling.centres import CentreGrid
 
 
 def test_nearest_centre_equals_brute_force():

@@ -46,7 +46,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-__all__ = ["kernel_weights", "kernel_balance", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
+from ..dem.engine import threads_for
+from . import _kernel_rows as _rows
+from .centres import CentreGrid
+
+__all__ = ["kernel_grid", "kernel_weights", "kernel_balance", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
 
 KERNEL_REACH = 3.0  # cells within this many kernel widths of a grain share its volume and force
 KERNELS = ("balanced", "truncated")
@@ -107,7 +111,22 @@ def kernel_balance(cell_centre, cell_volume, sigma: float, *, cell_tree: cKDTree
                      f"(max deviation {np.max(np.abs(e / e.mean() - 1.0)):.3g})")
 
 
-def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *, cell_tree: cKDTree | None = None,
+def kernel_grid(cell_centre, sigma: float) -> CentreGrid:
+    """The bins :func:`kernel_weights` searches: the cell centres in bins of the kernel's reach (``KERNEL_REACH
+    sigma``, or larger where that would make more bins than about four per cell), so a grain's cells lie in
+    the 27 bins around its own. Built once per mesh and width; its
+    :meth:`~transport.coupling.centres.CentreGrid.nearest` also gives each grain's own (nearest) cell."""
+    if not (np.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma = {sigma!r} must be a finite number > 0 [m]")
+    c = np.asarray(cell_centre, dtype=np.float64).reshape(-1, 3)
+    extent = c.max(axis=0) - c.min(axis=0) if len(c) else np.zeros(3)
+    h = KERNEL_REACH * float(sigma)
+    while np.prod(np.floor(extent / h) + 1) > 4 * len(c) + 64:  # a kernel narrow against the cells: fewer,
+        h *= 2.0                                                  # larger bins (any h >= the reach is exact)
+    return CentreGrid(c, h)
+
+
+def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *, grid: CentreGrid | None = None,
                    cell_factor=None) -> sp.csr_matrix:
     """The kernel matrix ``W`` (n_grains, n_cells) of the module docstring.
 
@@ -117,20 +136,21 @@ def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *
     cell_centre : (k, 3) float64 [m]; cell_volume : (k,) float64 [m³], > 0
     sigma : float [m], > 0, the Gaussian's standard deviation
     own_cell : (n,) int, the cell holding each grain (used when no centre lies within 3 sigma)
-    cell_tree : optional cKDTree of ``cell_centre`` (built if not given)
+    grid : optional :func:`kernel_grid` of ``cell_centre`` and ``sigma`` (built if not given)
     cell_factor : optional (k,) float64 [-], > 0, the balanced kernel's ``a_c`` (:func:`kernel_balance`);
         None: the truncated kernel (``a_c = 1``)
 
     Returns
     -------
-    scipy.sparse.csr_matrix, rows summing to 1 (to rounding)
+    scipy.sparse.csr_matrix, rows summing to 1 (to rounding); each row lists its cells bin by bin
+    (``_kernel_rows``), the same at any thread count
     """
     if not (np.isfinite(sigma) and sigma > 0):
         raise ValueError(f"sigma = {sigma!r} must be a finite number > 0 [m]")
-    x = np.asarray(position, dtype=np.float64).reshape(-1, 3)
+    x = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
     cc = np.asarray(cell_centre, dtype=np.float64)
     vol = np.asarray(cell_volume, dtype=np.float64)
-    own = np.asarray(own_cell, dtype=np.int64).reshape(-1)
+    own = np.ascontiguousarray(own_cell, dtype=np.int64).reshape(-1)
     n, k = len(x), len(cc)
     if own.shape != (n,):
         raise ValueError(f"own_cell must have shape ({n},), got {own.shape}")
@@ -140,17 +160,21 @@ def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *
         raise ValueError("position contains NaN or infinite values")
     if n == 0:
         return sp.csr_matrix((0, k))
-    tree = cKDTree(cc) if cell_tree is None else cell_tree
-    pairs = cKDTree(x).sparse_distance_matrix(tree, KERNEL_REACH * sigma, output_type="ndarray")
-    rows, cols, r = pairs["i"].astype(np.int64), pairs["j"].astype(np.int64), pairs["v"]
-    lonely = np.setdiff1d(np.arange(n), rows)
-    rows = np.concatenate([rows, lonely])
-    cols = np.concatenate([cols, own[lonely]])
-    r = np.concatenate([r, np.zeros(len(lonely))])
+    reach = KERNEL_REACH * float(sigma)
+    g = kernel_grid(cc, sigma) if grid is None else grid
+    if len(g.centres) != k or g.h < reach * (1.0 - 1e-12):
+        raise ValueError(f"grid: {len(g.centres)} centres in bins of {g.h:g} m; this kernel needs the {k} cell "
+                         f"centres in bins of at least its reach {reach:g} m (kernel_grid)")
     cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
-    w = cw[cols] * np.exp(-0.5 * (r / sigma) ** 2)
-    w /= np.bincount(rows, weights=w, minlength=n)[rows]
-    return sp.csr_matrix((w, (rows, cols)), shape=(n, k))
+    count = np.empty(n, np.int64)
+    with threads_for(n):
+        _rows.count_rows(x, g.centres, g.lo, g.h, g.dims, g.start, g.order, reach * reach, count)
+        ptr = np.zeros(n + 1, np.int64)
+        np.cumsum(count, out=ptr[1:])
+        cols, w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
+        _rows.fill_rows(x, g.centres, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order, reach * reach,
+                        float(sigma), own, ptr, cols, w)
+    return sp.csr_matrix((w, cols, ptr), shape=(n, k))
 
 
 def _checked_factor(cell_factor, k):

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .exchange import KERNELS, kernel_balance, kernel_weights, momentum_split, void_fraction
+from .exchange import KERNELS, kernel_balance, kernel_grid, kernel_weights, momentum_split, void_fraction
 from .forces import ForceModel, sphere_fluid_forces
 
 __all__ = ["TwoWayCoupling", "SPLITS"]
@@ -84,6 +84,7 @@ class TwoWayCoupling:
         self.displace = bool(displace)
         m = solver.mesh
         self._tree = cKDTree(m.cell_centre)
+        self._grid = kernel_grid(m.cell_centre, self.sigma)
         self.kernel = kernel
         self._factor = (kernel_balance(m.cell_centre, m.cell_volume, self.sigma, cell_tree=self._tree)
                         if kernel == "balanced" else None)
@@ -108,8 +109,8 @@ class TwoWayCoupling:
         """The kernel matrix of the grains' current positions."""
         m = self.solver.mesh
         pos = self.dem.pos
-        _, own = self._tree.query(pos)
-        return kernel_weights(pos, m.cell_centre, m.cell_volume, self.sigma, own, cell_tree=self._tree,
+        own = self._grid.nearest(pos)
+        return kernel_weights(pos, m.cell_centre, m.cell_volume, self.sigma, own, grid=self._grid,
                               cell_factor=self._factor)
 
     def _gathered(self, W):

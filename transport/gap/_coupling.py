@@ -8,7 +8,7 @@ What ``Simulation.couple`` does through the fluid interface for the gap model wi
                                      centre: no other centre can be nearer); else, inside the ball of radius
                                      g_c, the nearest of the centres within 2 g_c of x_c (every centre at
                                      least as near as x_c lies among them); else the ring search of the bin
-                                     grid (``_locate``). Ties go to the lower index, as in the ring search.
+                                     grid (``coupling.centres``). Ties go to the lower index, as in the ring search.
                                      y_hat <- (x - x_c) . n_c - offset
     2. void fraction (serial)        V_p <- 4/3 pi r³ ; solid_c <- sum over grains in grain order ;
                                      alpha_c <- clip(1 - solid_c / V_c, floor, 1)
@@ -27,7 +27,7 @@ import math
 from numba import njit, prange
 
 from ..coupling.drag import k_di_felice
-from ._locate import _ring_nearest
+from ..coupling.centres import _ring_nearest
 
 
 
