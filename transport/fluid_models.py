@@ -42,7 +42,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from .coupling.exchange import KERNELS, kernel_balance, kernel_grid, kernel_weights, momentum_split
+from .coupling.exchange import KERNELS, kernel_balance, kernel_grid, kernel_locate, kernel_weights, momentum_split
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .coupling.centres import CentreGrid
@@ -281,11 +281,8 @@ class VolumeModel:
         """The kernel matrix of grain centres ``pos`` (n, 3) [m] (a grain a hair outside the cells at a rough
         wall still has a nearest cell centre, its own cell when no centre lies within the kernel's reach)."""
         pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
-        with _threads_for(len(pos)):
-            cell = self._grid.nearest(pos)
-        m = self.solver.mesh
-        return KernelLocation(cell, kernel_weights(pos, m.cell_centre, self.cell_volume, self.kernel_width, cell,
-                                                   grid=self._grid, cell_factor=self._factor))
+        return KernelLocation(*kernel_locate(pos, self.cell_volume, self.kernel_width, self._grid,
+                                             cell_factor=self._factor))
 
     def velocity_at(self, loc: KernelLocation) -> np.ndarray:
         """``W U``, (n, 3) [m/s]: the adjoint of the spread, of the solver's current velocity."""

@@ -124,7 +124,7 @@ def _brute_kernel(pos, centre, cw, sigma, own):
 def test_kernel_rows_equal_the_brute_force(mesh, sigma):
     """The compiled bin search (``_kernel_rows``) finds every cell within 3 sigma, grains outside the cells
     included (a kernel much narrower or wider than the cells, and one wider than the box)."""
-    from transport.coupling.exchange import kernel_grid
+    from transport.coupling.exchange import kernel_grid, kernel_locate
 
     rng = np.random.default_rng(7)
     pos = rng.uniform(-1e-3, 7e-3, (300, 3))
@@ -136,6 +136,10 @@ def test_kernel_rows_equal_the_brute_force(mesh, sigma):
     ref = _brute_kernel(pos, mesh.cell_centre, mesh.cell_volume * cw, sigma, own)
     assert np.array_equal(W != 0, ref != 0)
     assert np.allclose(W, ref, rtol=1e-13, atol=0)
+    # one search for both: the own cells and the same matrix
+    own2, W2 = kernel_locate(pos, mesh.cell_volume, sigma, kernel_grid(mesh.cell_centre, sigma), cell_factor=cw)
+    assert np.array_equal(own2, brute_own)
+    assert np.array_equal(W2.toarray(), W)
 
 
 def test_kernel_grid_must_fit_the_kernel(mesh):

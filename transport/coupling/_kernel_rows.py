@@ -25,13 +25,15 @@ def _bins_around(x, y, z, lo, h, dims):
 
 
 @njit(parallel=True, cache=True)
-def count_rows(p, c, lo, h, dims, start, order, reach2, count):
-    """``count[q]``: the centres within ``sqrt(reach2)`` of point ``q`` (at least 1: the lonely grain's own cell)."""
+def count_rows(p, c, lo, h, dims, start, order, reach2, count, near):
+    """``count[q]``: the centres within ``sqrt(reach2)`` of point ``q`` (at least 1: the lonely grain's own cell);
+    ``near[q]``: the nearest of them (ties to the lower index, as ``CentreGrid.nearest``), -1 if none."""
     n1, n2 = dims[1], dims[2]
     for q in prange(p.shape[0]):
         x, y, z = p[q, 0], p[q, 1], p[q, 2]
         i0, i1, j0, j1, k0, k1 = _bins_around(x, y, z, lo, h, dims)
         m_in = 0
+        best, arg = reach2, -1
         for i in range(i0, i1 + 1):
             for j in range(j0, j1 + 1):
                 for k in range(k0, k1 + 1):
@@ -41,7 +43,10 @@ def count_rows(p, c, lo, h, dims, start, order, reach2, count):
                         d = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
                         if d <= reach2:
                             m_in += 1
+                            if d < best or (d == best and (m < arg or arg < 0)):
+                                best, arg = d, m
         count[q] = max(m_in, 1)
+        near[q] = arg
 
 
 @njit(parallel=True, cache=True)

@@ -50,7 +50,7 @@ from ..dem.engine import threads_for
 from . import _kernel_rows as _rows
 from .centres import CentreGrid
 
-__all__ = ["kernel_grid", "kernel_weights", "kernel_balance", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
+__all__ = ["kernel_grid", "kernel_locate", "kernel_weights", "kernel_balance", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
 
 KERNEL_REACH = 3.0  # cells within this many kernel widths of a grain share its volume and force
 KERNELS = ("balanced", "truncated")
@@ -166,15 +166,45 @@ def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *
         raise ValueError(f"grid: {len(g.centres)} centres in bins of {g.h:g} m; this kernel needs the {k} cell "
                          f"centres in bins of at least its reach {reach:g} m (kernel_grid)")
     cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
-    count = np.empty(n, np.int64)
+    return _kernel_matrix(x, g, cw, float(sigma), own)[1]
+
+
+def kernel_locate(position, cell_volume, sigma: float, grid: CentreGrid, *, cell_factor=None):
+    """Each grain's own cell (the nearest centre) and the kernel matrix, in one search of ``grid``
+    (:func:`kernel_grid`): ``(own (n,) int64, W)``, the same as ``grid.nearest`` and :func:`kernel_weights`."""
+    x = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
+    vol = np.asarray(cell_volume, dtype=np.float64)
+    k = len(grid.centres)
+    if not np.all(np.isfinite(x)):
+        raise ValueError("position contains NaN or infinite values")
+    if len(x) == 0:
+        return np.zeros(0, np.int64), sp.csr_matrix((0, k))
+    if grid.h < KERNEL_REACH * float(sigma) * (1.0 - 1e-12):
+        raise ValueError(f"grid: bins of {grid.h:g} m; this kernel needs bins of at least its reach "
+                         f"{KERNEL_REACH * sigma:g} m (kernel_grid)")
+    cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
+    return _kernel_matrix(x, grid, cw, float(sigma), None)
+
+
+def _kernel_matrix(x, g, cw, sigma, own):
+    """``(own, W)`` by the two compiled passes; ``own`` None: the nearest centre, from the same search (the bin
+    grid's ring search for a grain with no centre within reach)."""
+    n, k = len(x), len(g.centres)
+    reach2 = (KERNEL_REACH * sigma) ** 2
+    count, near = np.empty(n, np.int64), np.empty(n, np.int64)
     with threads_for(n):
-        _rows.count_rows(x, g.centres, g.lo, g.h, g.dims, g.start, g.order, reach * reach, count)
+        _rows.count_rows(x, g.centres, g.lo, g.h, g.dims, g.start, g.order, reach2, count, near)
+        if own is None:
+            own = near
+            lonely = np.nonzero(own < 0)[0]
+            if len(lonely):
+                own[lonely] = g.nearest(x[lonely])
         ptr = np.zeros(n + 1, np.int64)
         np.cumsum(count, out=ptr[1:])
         cols, w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
-        _rows.fill_rows(x, g.centres, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order, reach * reach,
-                        float(sigma), own, ptr, cols, w)
-    return sp.csr_matrix((w, cols, ptr), shape=(n, k))
+        _rows.fill_rows(x, g.centres, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order, reach2,
+                        sigma, own, ptr, cols, w)
+    return own, sp.csr_matrix((w, cols, ptr), shape=(n, k))
 
 
 def _checked_factor(cell_factor, k):

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .exchange import KERNELS, kernel_balance, kernel_grid, kernel_weights, momentum_split, void_fraction
+from .exchange import KERNELS, kernel_balance, kernel_grid, kernel_locate, momentum_split, void_fraction
 from .forces import ForceModel, sphere_fluid_forces
 
 __all__ = ["TwoWayCoupling", "SPLITS"]
@@ -109,9 +109,7 @@ class TwoWayCoupling:
         """The kernel matrix of the grains' current positions."""
         m = self.solver.mesh
         pos = self.dem.pos
-        own = self._grid.nearest(pos)
-        return kernel_weights(pos, m.cell_centre, m.cell_volume, self.sigma, own, grid=self._grid,
-                              cell_factor=self._factor)
+        return kernel_locate(pos, m.cell_volume, self.sigma, self._grid, cell_factor=self._factor)[1]
 
     def _gathered(self, W):
         s = self.solver
