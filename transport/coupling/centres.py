@@ -30,6 +30,7 @@ class CentreGrid:
         key = _bin_keys(c, self.lo, self.h, self.dims)
         self.order = np.argsort(key, kind="stable").astype(np.int64)
         self.start = np.searchsorted(key[self.order], np.arange(int(np.prod(self.dims)) + 1)).astype(np.int64)
+        self.binned = np.ascontiguousarray(c[self.order])  # the centres in bin order, for scans bin by bin
 
     def nearest(self, points) -> np.ndarray:
         """Index (n,) int64 of the nearest centre of each point (n, 3)."""

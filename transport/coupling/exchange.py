@@ -187,24 +187,33 @@ def kernel_locate(position, cell_volume, sigma: float, grid: CentreGrid, *, cell
 
 
 def _kernel_matrix(x, g, cw, sigma, own):
-    """``(own, W)`` by the two compiled passes; ``own`` None: the nearest centre, from the same search (the bin
-    grid's ring search for a grain with no centre within reach)."""
+    """``(own, W)`` by the compiled passes (``_kernel_rows``); ``own`` None: the nearest centre, from the same
+    search (the bin grid's ring search for a grain with no centre within reach). A grain with no centre within
+    reach takes its own cell with weight 1."""
     n, k = len(x), len(g.centres)
-    reach2 = (KERNEL_REACH * sigma) ** 2
-    count, near = np.empty(n, np.int64), np.empty(n, np.int64)
+    cap = np.empty(n, np.int64)
+    used, near = np.empty(n, np.int64), np.empty(n, np.int64)
     with threads_for(n):
-        _rows.count_rows(x, g.centres, g.lo, g.h, g.dims, g.start, g.order, reach2, count, near)
+        _rows.capacity_rows(x, g.lo, g.h, g.dims, g.start, cap)
+        slot = np.zeros(n + 1, np.int64)
+        np.cumsum(cap, out=slot[1:])
+        cols, w = np.empty(slot[-1], np.int64), np.empty(slot[-1])
+        _rows.fill_rows(x, g.binned, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order,
+                        (KERNEL_REACH * sigma) ** 2, sigma, slot, cols, w, used, near)
+        lonely = np.nonzero(used == 0)[0]
         if own is None:
             own = near
-            lonely = np.nonzero(own < 0)[0]
             if len(lonely):
                 own[lonely] = g.nearest(x[lonely])
+        if len(lonely):
+            cols[slot[lonely]] = own[lonely]
+            w[slot[lonely]] = 1.0
+            used[lonely] = 1
         ptr = np.zeros(n + 1, np.int64)
-        np.cumsum(count, out=ptr[1:])
-        cols, w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
-        _rows.fill_rows(x, g.centres, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order, reach2,
-                        sigma, own, ptr, cols, w)
-    return own, sp.csr_matrix((w, cols, ptr), shape=(n, k))
+        np.cumsum(used, out=ptr[1:])
+        out_cols, out_w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
+        _rows.compact_rows(slot, used, ptr, cols, w, out_cols, out_w)
+    return own, sp.csr_matrix((out_w, out_cols, ptr), shape=(n, k))
 
 
 def _checked_factor(cell_factor, k):
