@@ -100,8 +100,8 @@ class FluidSolver:
         The final pressure solve also stops once its residual guarantees a relative continuity
         residual (L1 over cells / inflow through velocity inlets) below this (default 1e-10).
     momentum_tol : float
-        Relative residual of the iterative momentum solves (BiCGSTAB, Jacobi-preconditioned, used
-        above 20 000 cells; smaller meshes are solved directly) (default 1e-6).
+        Relative residual of the iterative momentum solves (BiCGSTAB, Jacobi-preconditioned)
+        (default 1e-6).
     amg_rebuild_every : int
         Rebuild the AMG hierarchy every this many steps (it is a preconditioner, so
         an old one only costs iterations, never accuracy).
