@@ -1,0 +1,211 @@
+"""Small probes of issue 7: grains placed by hand in the smooth settling slot, gap model or 3-D model.
+
+    python benchmarks/gap_vs_volume_probes.py single MODEL          # one grain settling, y = 0 and 0.5 mm
+    python benchmarks/gap_vs_volume_probes.py cloud MODEL           # 120 grains (5.6 % solids) settling to the floor
+    python benchmarks/gap_vs_volume_probes.py dense MODEL           # 239 grains at 21 % solids (the case's loading)
+    python benchmarks/gap_vs_volume_probes.py frozen MODEL          # the dense slug held in place, moving at 30 mm/s down
+    python benchmarks/gap_vs_volume_probes.py force MODEL           # no grains: a body force on a 7 x 8 mm patch
+    python benchmarks/gap_vs_volume_probes.py duct MODEL            # no grains: the slot's pressure drop at 0.1 m/s
+
+``MODEL`` is ``gap`` or ``volume``. The slot is the one of ``gap_vs_volume_settling.py`` (40 x 10 mm, 2 mm
+aperture, planar walls, 5 cP; gap cells 1 mm, 3-D layered mesh with 4 prisms across and 1 mm in-plane), built
+by its ``config_text``; the grains are the run's 0.6 mm spheres, and the coupled step is the run's
+(``Simulation.step``). What differs from a run: no injection (``Simulation._inject`` is replaced by a no-op),
+grains are inserted at t = 0 with zero velocity, and the fluid's previous void fraction is set to the one with
+the grains (``GapFlow._alpha_prev``, ``FluidSolver.alpha_old``), so that the inserted volume does not drive a
+one-step displacement surge through the storage term. The inlet speed defaults to 1e-4 m/s (the config needs
+a positive one): quiescent for these purposes.
+
+Options: ``--spread cell|gaussian`` (gap; default gaussian, the kernel of the 3-D model), ``--inflow "0.1 m/s"``,
+``--spin-up S`` (fluid steps without grains first, [s]), ``--duration S``, ``--layers N`` (3-D), ``--cell-size MM``,
+``--height MM`` (the slot's height), ``--x0 MM`` (where the cloud, slug or patch starts), ``--z0 MM`` (the force
+patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7),
+``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile).
+Prints per sample: mean height, the fraction within 1.5 d of the floor, mean grain and fluid velocities.
+Measures, does not assert.
+"""
+
+from __future__ import annotations
+
+import argparse
+import re
+import sys
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from gap_vs_volume_settling import config_text  # noqa: E402
+
+RADIUS = 0.3e-3
+
+
+def make(args, model: str):
+    from transport.cli import _geometry
+    from transport.runconfig import parse_config
+    from transport.runner import build_simulation
+
+    text = config_text(model, 1.0, args.spread, args.cell_size, args.layers)
+    text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{args.cell_size:g} mm"\n', text, flags=re.M)
+    text = re.sub(r'^inlet_velocity = .*\n', f'inlet_velocity = "{args.inflow}"\n', text, flags=re.M)
+    text = re.sub(r'^height = "0.01 m"\n', f'height = "{args.height * 1e-3:g} m"\n', text, flags=re.M)
+    cfg = parse_config(tomllib.loads(text))
+    sim = build_simulation(cfg, _geometry(cfg))
+    sim._inject = lambda dt: None
+    if args.gap_ubar:
+        if model != "gap":
+            raise SystemExit("--gap-ubar is for the gap model")
+        f = sim.fluid
+        f.velocity_at = lambda loc: f._mean_velocity(loc)
+    return sim
+
+
+def spin_up(sim, t: float) -> None:
+    for _ in range(int(round(t / sim.dt))):
+        sim.step()
+    sim.time = 0.0
+
+
+def insert(sim, pos) -> None:
+    """Grains at rest at ``pos``; the fluid's previous void fraction set to the one with them."""
+    pos = np.asarray(pos, float)
+    sim.dem.insert_spheres(pos, np.zeros_like(pos), np.zeros_like(pos), np.full(len(pos), RADIUS))
+    sim.couple()
+    f = sim.fluid
+    if hasattr(f, "flow"):
+        f.flow._alpha_prev = f.flow.alpha.copy()
+    else:
+        f.solver.alpha_old = f.solver.alpha.copy()
+    sim._held = None
+
+
+def lattice(x0_mm: float, spacing: float, columns: int, z0_mm: float, z_top: float, n: int, seed: int = 3,
+            jitter=0.05):
+    """Grains on a jittered lattice: ``columns`` in x from ``x0_mm``, rows in z from ``z0_mm`` below ``z_top``
+    [mm], two across the gap (y = +-0.4 mm); a random ``n`` of them [m]."""
+    rng = np.random.default_rng(seed)
+    xs = x0_mm + np.arange(columns) * spacing
+    zs = z0_mm + np.arange(0, 40) * spacing
+    zs = zs[zs < z_top]
+    p = np.array([[x, y, z] for x in xs for z in zs for y in (-0.4, 0.4)]) * 1e-3
+    p = p + rng.uniform(-jitter * 1e-3, jitter * 1e-3, p.shape) * np.array([1, 0.5, 1])
+    return p[rng.permutation(len(p))[:n]]
+
+
+def settle(sim, pos, duration: float, every: float, label: str) -> None:
+    insert(sim, pos)
+    k_every = max(1, int(round(every / sim.dt)))
+    t0 = time.perf_counter()
+    print(f"{label}: {len(pos)} grains, fluid dt {sim.dt:.3g} s")
+    for i in range(int(round(duration / sim.dt))):
+        sim.step()
+        if (i + 1) % k_every:
+            continue
+        g = sim.dem.grains()
+        uf = sim.fluid.velocity_at(sim.fluid.locate(g["position"]))
+        z, v = g["position"][:, 2] * 1e3, g["velocity"] * 1e3
+        low = z < 0.6
+        print(f"  t={sim.time:.3f} n={len(z)} z_mean={z.mean():.3f} mm near_floor={np.mean(z < 0.9):.3f} "
+              f"v=({v[:, 0].mean():.1f}, {v[:, 2].mean():.2f}) uf=({uf[:, 0].mean() * 1e3:.1f}, "
+              f"{uf[:, 2].mean() * 1e3:.2f}) mm/s  below 0.6 mm: {low.sum()} at vx {v[low, 0].mean() if low.any() else 0:.1f}")
+    print(f"  wall {time.perf_counter() - t0:.0f} s")
+
+
+def frozen(sim, pos, vel, dt: float, duration: float, label: str) -> None:
+    """Grains held at ``pos`` moving at ``vel`` [m/s]: the coupled fluid stepped with ``dt`` to steady state."""
+    d = sim.dem
+    insert(sim, pos)
+    d.vel[:] = vel
+    f = sim.fluid
+    centre = f.flow.mesh.centre if hasattr(f, "flow") else f.solver.mesh.cell_centre
+    lo, hi = pos.min(0), pos.max(0)
+    sel = np.all((centre[:, [0, 2]] > lo[[0, 2]]) & (centre[:, [0, 2]] < hi[[0, 2]]), axis=1)
+    n = int(round(duration / dt))
+    for i in range(n):
+        sim.couple()
+        f.step(dt)
+        if (i + 1) % max(1, n // 4):
+            continue
+        h = sim._held
+        uf = f.velocity_at(h["loc"])
+        drag = h["k"][:, None] * (uf - d.vel)
+        U = f.flow.velocity if hasattr(f, "flow") else f.solver.U
+        w_slug = float((U[sel, 2] * f.cell_volume[sel]).sum() / f.cell_volume[sel].sum())
+        print(f"{label} t={(i + 1) * dt:.3f}: fluid w in the slug (volume mean) {w_slug * 1e3:.2f} mm/s, at the "
+              f"grains {uf[:, 2].mean() * 1e3:.2f} mm/s; K mean {h['k'].mean():.4g} kg/s; drag on the grains "
+              f"(sum, z) {drag[:, 2].sum() * 1e6:.1f} uN")
+
+
+def force_patch(sim, args, label: str) -> None:
+    """No grains: a downward body force of 1000 N/m³ on the cells whose centres lie in x0..x0+width,
+    z0+1..z0+9 mm, all across the gap; the fluid stepped to steady state (dt 1e-4 s, 0.2 s)."""
+    f = sim.fluid
+    centre = f.flow.mesh.centre if hasattr(f, "flow") else f.solver.mesh.cell_centre
+    x0, z0 = args.x0 * 1e-3, args.z0 * 1e-3
+    sel = ((centre[:, 0] > x0) & (centre[:, 0] < x0 + args.force_width * 1e-3) & (centre[:, 2] > z0 + 1e-3)
+           & (centre[:, 2] < z0 + 9e-3))
+    force = np.zeros((len(centre), 3))
+    force[sel, 2] = -1000.0 * f.cell_volume[sel]
+    f.set_void_fraction(np.ones(len(centre)))
+    for _ in range(2000):
+        f.set_particle_force(force)
+        f.step(1e-4)
+    U = f.flow.velocity if hasattr(f, "flow") else f.solver.U
+    w = float((U[sel, 2] * f.cell_volume[sel]).sum() / f.cell_volume[sel].sum())
+    print(f"{label}: {int(sel.sum())} cells forced; their volume-mean w = {w * 1e3:.3f} mm/s "
+          f"(f b²/12μ, an unbounded Hele-Shaw patch's scale: {1000 * 4e-6 / 0.06 * 1e3:.1f} mm/s)")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("probe", choices=("single", "cloud", "dense", "frozen", "force", "duct"))
+    ap.add_argument("model", choices=("gap", "volume"))
+    ap.add_argument("--spread", choices=("cell", "gaussian"), default="gaussian")
+    ap.add_argument("--inflow", default="1e-4 m/s")
+    ap.add_argument("--spin-up", type=float, default=0.0)
+    ap.add_argument("--duration", type=float, default=None)
+    ap.add_argument("--layers", type=int, default=4)
+    ap.add_argument("--cell-size", type=float, default=1.0)
+    ap.add_argument("--height", type=float, default=10.0)
+    ap.add_argument("--x0", type=float, default=None)
+    ap.add_argument("--z0", type=float, default=0.0)
+    ap.add_argument("--width-columns", type=int, default=9)
+    ap.add_argument("--force-width", type=float, default=7.0)
+    ap.add_argument("--gap-ubar", action="store_true")
+    args = ap.parse_args(argv)
+    label = (f"{args.probe} {args.model}" + (f"/{args.spread}" if args.model == "gap" else f" {args.layers} layers")
+             + (" (ū)" if args.gap_ubar else "") + f", inflow {args.inflow}")
+    if args.probe == "single":
+        for y in (0.0, 0.5e-3):
+            sim = make(args, args.model)
+            settle(sim, [[0.020, y, 0.006]], args.duration or 0.04, 0.005, f"{label}, y = {y * 1e3:g} mm")
+        return
+    sim = make(args, args.model)
+    if args.probe == "duct":
+        for i in range(3000):
+            sim.fluid.step(1e-4)
+        print(f"{label}: pressure drop {sim.fluid.pressure_drop():.3f} Pa after 0.3 s (cubic law between plates "
+              "60 Pa; with the floor and ceiling of a 10 mm duct about 68.6 Pa)")
+        return
+    if args.probe == "force":
+        if args.x0 is None:
+            args.x0 = 15.0
+        force_patch(sim, args, label)
+        return
+    spin_up(sim, args.spin_up)
+    if args.probe == "cloud":
+        pos = lattice(10.5 if args.x0 is None else args.x0, 1.0, 20, 2.5, 8.0, 120, jitter=0.15)
+        settle(sim, pos, args.duration or 0.2, 0.01, label)
+    elif args.probe == "dense":
+        settle(sim, lattice(1.0 if args.x0 is None else args.x0, 0.73, 9, 0.6 + args.z0, 9.5 + args.z0, 239), args.duration or 0.24, 0.02,
+               label)
+    else:
+        pos = lattice(15.0 if args.x0 is None else args.x0, 0.73, args.width_columns, 0.6, 9.5,
+                      int(239 * args.width_columns / 9))
+        frozen(sim, pos, [0.0, 0.0, -0.03], 1e-4, args.duration or 0.3, label)
+
+
+if __name__ == "__main__":
+    main()
