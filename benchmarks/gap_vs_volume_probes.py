@@ -18,8 +18,8 @@ a positive one): quiescent for these purposes.
 
 Options: ``--spread cell|gaussian`` (gap; default gaussian, the kernel of the 3-D model), ``--inflow "0.1 m/s"``,
 ``--spin-up S`` (fluid steps without grains first, [s]), ``--duration S``, ``--layers N`` (3-D), ``--cell-size MM``,
-``--height MM`` (the slot's height), ``--x0 MM`` (where the cloud, slug or patch starts), ``--z0 MM`` (the force
-patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7),
+``--height MM`` (the slot's height), ``--viscosity CP`` (5), ``--x0 MM`` (where the cloud, slug or patch starts), ``--z0 MM`` (the force
+patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7), ``--patch-alpha A`` (its void fraction, 1),
 ``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile).
 Prints per sample: mean height, the fraction within 1.5 d of the floor, mean grain and fluid velocities.
 Measures, does not assert.
@@ -51,6 +51,7 @@ def make(args, model: str):
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{args.cell_size:g} mm"\n', text, flags=re.M)
     text = re.sub(r'^inlet_velocity = .*\n', f'inlet_velocity = "{args.inflow}"\n', text, flags=re.M)
     text = re.sub(r'^height = "0.01 m"\n', f'height = "{args.height * 1e-3:g} m"\n', text, flags=re.M)
+    text = re.sub(r'^viscosity = "5 cP"\n', f'viscosity = "{args.viscosity:g} cP"\n', text, flags=re.M)
     cfg = parse_config(tomllib.loads(text))
     sim = build_simulation(cfg, _geometry(cfg))
     sim._inject = lambda dt: None
@@ -113,6 +114,16 @@ def settle(sim, pos, duration: float, every: float, label: str) -> None:
     print(f"  wall {time.perf_counter() - t0:.0f} s")
 
 
+def profile_ratio(f, U, centre, sel) -> str:
+    """The 3-D model's profile across the 2 mm gap on the cells ``sel``: the volume-mean w of the inner half
+    (|y| < 0.5 mm) against the outer half (a parabola's layer means give 2.20, a plug 1)."""
+    inner = sel & (np.abs(centre[:, 1]) < 0.5e-3)
+    outer = sel & (np.abs(centre[:, 1]) >= 0.5e-3)
+    wi, wo = (float((U[s, 2] * f.cell_volume[s]).sum() / f.cell_volume[s].sum()) for s in (inner, outer))
+    return (f"inner-half w {wi * 1e3:.2f}, outer-half w {wo * 1e3:.2f} mm/s, ratio {wi / wo:.2f} "
+            "(a parabola's: 2.20; a plug's: 1)")
+
+
 def frozen(sim, pos, vel, dt: float, duration: float, label: str) -> None:
     """Grains held at ``pos`` moving at ``vel`` [m/s]: the coupled fluid stepped with ``dt`` to steady state."""
     d = sim.dem
@@ -136,6 +147,8 @@ def frozen(sim, pos, vel, dt: float, duration: float, label: str) -> None:
         print(f"{label} t={(i + 1) * dt:.3f}: fluid w in the slug (volume mean) {w_slug * 1e3:.2f} mm/s, at the "
               f"grains {uf[:, 2].mean() * 1e3:.2f} mm/s; K mean {h['k'].mean():.4g} kg/s; drag on the grains "
               f"(sum, z) {drag[:, 2].sum() * 1e6:.1f} uN")
+        if not hasattr(f, "flow"):
+            print("    across the gap: " + profile_ratio(f, U, centre, sel))
 
 
 def force_patch(sim, args, label: str) -> None:
@@ -148,7 +161,13 @@ def force_patch(sim, args, label: str) -> None:
            & (centre[:, 2] < z0 + 9e-3))
     force = np.zeros((len(centre), 3))
     force[sel, 2] = -1000.0 * f.cell_volume[sel]
-    f.set_void_fraction(np.ones(len(centre)))
+    alpha = np.ones(len(centre))
+    alpha[sel] = args.patch_alpha
+    f.set_void_fraction(alpha)
+    if hasattr(f, "flow"):
+        f.flow._alpha_prev = f.flow.alpha.copy()
+    else:
+        f.solver.alpha_old = f.solver.alpha.copy()
     for _ in range(2000):
         f.set_particle_force(force)
         f.step(1e-4)
@@ -156,6 +175,8 @@ def force_patch(sim, args, label: str) -> None:
     w = float((U[sel, 2] * f.cell_volume[sel]).sum() / f.cell_volume[sel].sum())
     print(f"{label}: {int(sel.sum())} cells forced; their volume-mean w = {w * 1e3:.3f} mm/s "
           f"(f b²/12μ, an unbounded Hele-Shaw patch's scale: {1000 * 4e-6 / 0.06 * 1e3:.1f} mm/s)")
+    if not hasattr(f, "flow"):
+        print("    across the gap: " + profile_ratio(f, U, centre, sel))
 
 
 def main(argv=None):
@@ -173,6 +194,8 @@ def main(argv=None):
     ap.add_argument("--z0", type=float, default=0.0)
     ap.add_argument("--width-columns", type=int, default=9)
     ap.add_argument("--force-width", type=float, default=7.0)
+    ap.add_argument("--viscosity", type=float, default=5.0, help="[cP]")
+    ap.add_argument("--patch-alpha", type=float, default=1.0, help="void fraction on the force patch")
     ap.add_argument("--gap-ubar", action="store_true")
     args = ap.parse_args(argv)
     label = (f"{args.probe} {args.model}" + (f"/{args.spread}" if args.model == "gap" else f" {args.layers} layers")
