@@ -121,6 +121,40 @@ the fields do not fall on the same cache sets (4k aliasing of the stores and loa
 ROW_BLOCK = 512
 """List rows (grains) a parallel iteration of ``pair_forces`` takes (it owns their force sums)."""
 
+TOUCH_WORK = 5
+"""What a touching pair costs the pair pass, in listed pairs (the law and its staging: about 25 ns
+against 5 ns to test a listed pair, one thread, the settled slot-settle bed)."""
+
+WALL_WORK = 2
+"""What a planar-wall contact costs the gather, in grains (about 38 ns against 18 ns a grain)."""
+
+
+@njit(cache=True)
+def balanced_parts(work, n_parts):
+    """Cut blocks ``0..work.size`` into ``n_parts`` runs of consecutive blocks of about equal total
+    ``work``: run p is ``parts[p]:parts[p + 1]`` ((n_parts + 1,) int64). Each thread of a parallel
+    pass takes one run, so the bottom of a bed (many contacts) and its top (few) are shared by
+    work, not by rows; what a pass computes does not depend on the cut (each block writes only its
+    own rows and its own entry of the per-block sums)."""
+    n = work.size
+    total = 0
+    for b in range(n):
+        total += work[b]
+    parts = np.empty(n_parts + 1, np.int64)
+    parts[0] = 0
+    p = 1
+    acc = 0
+    for b in range(n):
+        half = work[b] // 2  # (a cut falls after block b once the middle of b passes its share)
+        while p < n_parts and (acc + half) * n_parts >= p * total:
+            parts[p] = b
+            p += 1
+        acc += work[b]
+    while p <= n_parts:
+        parts[p] = n
+        p += 1
+    return parts
+
 # fields of a staged block: separation, radii, masses, relative velocity, both spins, springs in;
 # springs, force on i, torques on i and j out
 (_F_DX, _F_DY, _F_DZ, _F_RI, _F_RJ, _F_MI, _F_MJ, _F_VX, _F_VY, _F_VZ, _F_WIX, _F_WIY, _F_WIZ, _F_WJX, _F_WJY,
@@ -267,7 +301,8 @@ of slot a (unsigned indices, as in ``pair_forces``).
 
 @njit(cache=True, parallel=True)
 def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fadd, tadd, force, torque, jrow,
-                jtouch, slot, scratch, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period, dt):
+                jtouch, slot, scratch, block_touch, n_parts, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period,
+                dt):
     """Forces of every listed pair (``pair_contact``): summed into grain i's ``force``/``torque``,
     and written for grain j to the pair's row of ``jrow`` (laid out in the order the gather reads it).
 
@@ -300,49 +335,58 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
     rpos_u = rpos.view(np.uint32)
     slot_u = slot.view(np.uint32)
     n_blocks = (n + ROW_BLOCK - 1) // ROW_BLOCK
-    touching = np.empty(n_blocks, np.int64)  # (not np.zeros, nor .sum() below: each would be a parallel region more)
-    for b in prange(n_blocks):
-        i0 = _U(b * ROW_BLOCK)
-        i1 = _U(min(n, b * ROW_BLOCK + ROW_BLOCK))
-        # 1. which listed pairs touch: those are compacted into the block's part of slot
-        s0 = start_u[i0]
-        m = _U(0)
-        for i in range(i0, i1):
-            for c in range(3):
-                force[i, c] = fadd[i, c] if has_add else 0.0
-                torque[i, c] = tadd[i, c] if has_add else 0.0
-            xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
-            for k in range(start_u[i], start_u[i + _U(1)]):
-                j = nbr_u[k]
-                dx = min_image(xi - pos[j, 0], lx)
-                dy = min_image(yi - pos[j, 1], ly)
-                dz = min_image(zi - pos[j, 2], lz)
-                rsum = ri + radius[j]
-                t = _U(1) if dx * dx + dy * dy + dz * dz < rsum * rsum else _U(0)
-                slot_u[0, s0 + m] = i
-                slot_u[1, s0 + m] = k
-                m += t  # (no branch on t: which neighbours touch is unpredictable in a dense bed)
-                if touch[k] != t:  # (rare: a pair keeps its state over most steps)
-                    if t == _U(0):  # separated this step: forget the history and clear j's row (once)
-                        for c in range(hist.shape[1]):
-                            hist[k, c] = 0.0
-                        for c in range(6):
-                            jrow[rpos_u[k], c] = 0.0
-                    touch[k] = t
-                    jtouch[rpos_u[k]] = t
-        touching[b] = m
-        # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
-        S = scratch[numba.get_thread_id()]
-        for a0 in range(s0, s0 + m, _U(LAW_BLOCK)):
-            mb = np.int64(min(_U(LAW_BLOCK), s0 + m - a0))
-            for a in range(mb):
-                i = slot_u[0, a0 + _U(a)]
-                k = slot_u[1, a0 + _U(a)]
-                j = nbr_u[k]
-                _stage_pair(S, a, i, j, min_image(pos[i, 0] - pos[j, 0], lx), min_image(pos[i, 1] - pos[j, 1], ly),
-                            min_image(pos[i, 2] - pos[j, 2], lz), vel, omega, radius, mass, hist, k)
-            _flush_block(mb, S, slot_u, a0, hist, rpos_u, force, torque, jrow, y_star, g_star, beta, mu, mu_r,
-                         roll_model, k_coh, dt)
+    # (no np.zeros, nor .sum(): each would be a parallel region more)
+    touching = block_touch if block_touch.size == n_blocks else np.empty(n_blocks, np.int64)
+    work = np.empty(n_blocks, np.int64)
+    for b in range(n_blocks):
+        work[b] = start[min(n, b * ROW_BLOCK + ROW_BLOCK)] - start[b * ROW_BLOCK]
+        if block_touch.size == n_blocks:
+            work[b] += TOUCH_WORK * block_touch[b]
+    parts = balanced_parts(work, n_parts)
+    for p in prange(n_parts):
+        for b in range(parts[p], parts[p + 1]):
+            i0 = _U(b * ROW_BLOCK)
+            i1 = _U(min(n, b * ROW_BLOCK + ROW_BLOCK))
+            # 1. which listed pairs touch: those are compacted into the block's part of slot
+            s0 = start_u[i0]
+            m = _U(0)
+            for i in range(i0, i1):
+                for c in range(3):
+                    force[i, c] = fadd[i, c] if has_add else 0.0
+                    torque[i, c] = tadd[i, c] if has_add else 0.0
+                xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
+                for k in range(start_u[i], start_u[i + _U(1)]):
+                    j = nbr_u[k]
+                    dx = min_image(xi - pos[j, 0], lx)
+                    dy = min_image(yi - pos[j, 1], ly)
+                    dz = min_image(zi - pos[j, 2], lz)
+                    rsum = ri + radius[j]
+                    t = _U(1) if dx * dx + dy * dy + dz * dz < rsum * rsum else _U(0)
+                    slot_u[0, s0 + m] = i
+                    slot_u[1, s0 + m] = k
+                    m += t  # (no branch on t: which neighbours touch is unpredictable in a dense bed)
+                    if touch[k] != t:  # (rare: a pair keeps its state over most steps)
+                        if t == _U(0):  # separated this step: forget the history and clear j's row (once)
+                            for c in range(hist.shape[1]):
+                                hist[k, c] = 0.0
+                            for c in range(6):
+                                jrow[rpos_u[k], c] = 0.0
+                        touch[k] = t
+                        jtouch[rpos_u[k]] = t
+            touching[b] = m
+            # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
+            S = scratch[numba.get_thread_id()]
+            for a0 in range(s0, s0 + m, _U(LAW_BLOCK)):
+                mb = np.int64(min(_U(LAW_BLOCK), s0 + m - a0))
+                for a in range(mb):
+                    i = slot_u[0, a0 + _U(a)]
+                    k = slot_u[1, a0 + _U(a)]
+                    j = nbr_u[k]
+                    _stage_pair(S, a, i, j, min_image(pos[i, 0] - pos[j, 0], lx),
+                                min_image(pos[i, 1] - pos[j, 1], ly), min_image(pos[i, 2] - pos[j, 2], lz), vel,
+                                omega, radius, mass, hist, k)
+                _flush_block(mb, S, slot_u, a0, hist, rpos_u, force, torque, jrow, y_star, g_star, beta, mu, mu_r,
+                             roll_model, k_coh, dt)
     total = 0
     for b in range(n_blocks):
         total += touching[b]
@@ -486,7 +530,8 @@ def _flush_walls(m, S, wslot, whist, force, torque, wall_n, servo, y_star, g_sta
 @njit(cache=True, parallel=True)
 def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, jtouch,
                     wall_p, wall_n, wall_v, wnear, wstart, whist, wtouch, force, torque, gravity, scratch, wslot,
-                    y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref, skin):
+                    block_walls, n_parts, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref,
+                    skin):
     """Add to ``force``/``torque`` (which ``pair_forces`` left holding each grain's pairs as i and
     its external and mesh-wall forces) the rows of its pairs as j, the planar walls and gravity,
     then ``v += half dt F/m``, ``w += half dt T/I``.
@@ -506,6 +551,9 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
     The touching ones are staged, ``LAW_BLOCK`` at a time, in the thread's row of ``scratch``
     (``pair_scratch_size()`` doubles) with their (grain, wall, entry) in ``wslot`` (threads, 3,
     ``LAW_BLOCK``) uint64, and evaluated in one vectorised loop (``plane_contact``).
+    The blocks are cut into one run per thread of about equal work (``balanced_parts``: grains plus
+    ``WALL_WORK`` per wall contact of the last pass, ``block_walls`` (blocks,) int64, which this
+    pass overwrites; a wrong size: grains alone); ``n_parts`` as in ``pair_forces``.
     Returns (wall contacts, grains that moved more than skin/2 since ``ref``, servo load [N]).
     """
     n = pos.shape[0]
@@ -513,94 +561,106 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
     rstart_u = rstart.view(np.uint64)
     n_blocks = (n + GATHER_BLOCK - 1) // GATHER_BLOCK
     loads = np.empty(n_blocks)
+    walls = block_walls if block_walls.size == n_blocks else np.empty(n_blocks, np.int64)
+    work = np.empty(n_blocks, np.int64)
+    for b in range(n_blocks):
+        work[b] = min(n, b * GATHER_BLOCK + GATHER_BLOCK) - b * GATHER_BLOCK
+        if block_walls.size == n_blocks:
+            work[b] += WALL_WORK * block_walls[b]
+    parts = balanced_parts(work, n_parts)
     wall_touch = 0
     far = 0
     lim = 0.25 * skin * skin
-    for b in prange(n_blocks):
-        i0 = b * GATHER_BLOCK
-        i1 = min(n, i0 + GATHER_BLOCK)
-        tid = numba.get_thread_id()
-        S = scratch[tid]
-        W = wslot[tid]
-        mw = 0
-        load = 0.0
-        # 1. the rows of each grain's pairs as j; its touching walls staged (evaluated when the block is full)
-        for i in range(_U(i0), _U(i1)):
-            fx = force[i, 0]
-            fy = force[i, 1]
-            fz = force[i, 2]
-            tx = torque[i, 0]
-            ty = torque[i, 1]
-            tz = torque[i, 2]
-            q0, q1 = rstart_u[i], rstart_u[i + _U(1)]
-            live = np.uint8(0)
-            for q in range(q0, q1):
-                live |= jtouch[q]
-            for q in range(q0, q1 if live else q0):  # (while grains fall freely, most have no contact)
-                fx += jrow[q, 0]
-                fy += jrow[q, 1]
-                fz += jrow[q, 2]
-                tx += jrow[q, 3]
-                ty += jrow[q, 4]
-                tz += jrow[q, 5]
-            force[i, 0] = fx
-            force[i, 1] = fy
-            force[i, 2] = fz
-            torque[i, 0] = tx
-            torque[i, 1] = ty
-            torque[i, 2] = tz
-            near = wnear[i]
-            e = _U(wstart[i])
-            for w in range(n_walls):
-                if not (near >> w) & 1:
+    for p in prange(n_parts):
+        for b in range(parts[p], parts[p + 1]):
+            i0 = b * GATHER_BLOCK
+            i1 = min(n, i0 + GATHER_BLOCK)
+            tid = numba.get_thread_id()
+            S = scratch[tid]
+            W = wslot[tid]
+            mw = 0
+            mb = 0  # (wall contacts of the block)
+            load = 0.0
+            # 1. the rows of each grain's pairs as j; its touching walls staged (evaluated when the block is full)
+            for i in range(_U(i0), _U(i1)):
+                fx = force[i, 0]
+                fy = force[i, 1]
+                fz = force[i, 2]
+                tx = torque[i, 0]
+                ty = torque[i, 1]
+                tz = torque[i, 2]
+                q0, q1 = rstart_u[i], rstart_u[i + _U(1)]
+                live = np.uint8(0)
+                for q in range(q0, q1):
+                    live |= jtouch[q]
+                for q in range(q0, q1 if live else q0):  # (while grains fall freely, most have no contact)
+                    fx += jrow[q, 0]
+                    fy += jrow[q, 1]
+                    fz += jrow[q, 2]
+                    tx += jrow[q, 3]
+                    ty += jrow[q, 4]
+                    tz += jrow[q, 5]
+                force[i, 0] = fx
+                force[i, 1] = fy
+                force[i, 2] = fz
+                torque[i, 0] = tx
+                torque[i, 1] = ty
+                torque[i, 2] = tz
+                near = wnear[i]
+                e = _U(wstart[i])
+                for w in range(n_walls):
+                    if not (near >> w) & 1:
+                        continue
+                    nx_, ny_, nz_ = wall_n[w, 0], wall_n[w, 1], wall_n[w, 2]
+                    d = ((pos[i, 0] - wall_p[w, 0]) * nx_ + (pos[i, 1] - wall_p[w, 1]) * ny_
+                         + (pos[i, 2] - wall_p[w, 2]) * nz_)
+                    delta = radius[i] - d
+                    if delta > 0.0:
+                        wtouch[e] = 1
+                        _stage_wall(S, mw, i, w, e, nx_, ny_, nz_, delta, d, vel, omega, radius, mass, wall_v, whist)
+                        W[0, mw] = i
+                        W[1, mw] = w
+                        W[2, mw] = e
+                        mw += 1
+                        if mw == LAW_BLOCK:
+                            load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta,
+                                                 mu, mu_r, roll_model, k_coh, dt)
+                            wall_touch += mw
+                            mb += mw
+                            mw = 0
+                    elif wtouch[e]:  # left the wall this step: forget the history (once)
+                        for c in range(whist.shape[1]):
+                            whist[e, c] = 0.0
+                        wtouch[e] = 0
+                    e += _U(1)
+            if mw > 0:
+                load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta, mu, mu_r,
+                                     roll_model, k_coh, dt)
+                wall_touch += mw
+                mb += mw
+            loads[b] = load
+            walls[b] = mb
+            # 2. gravity and the kick (and the drift)
+            for i in range(_U(i0), _U(i1)):
+                if body[i] >= 0:  # a clump's sphere: no gravity, no kick (the clump integrator takes it)
                     continue
-                nx_, ny_, nz_ = wall_n[w, 0], wall_n[w, 1], wall_n[w, 2]
-                d = ((pos[i, 0] - wall_p[w, 0]) * nx_ + (pos[i, 1] - wall_p[w, 1]) * ny_
-                     + (pos[i, 2] - wall_p[w, 2]) * nz_)
-                delta = radius[i] - d
-                if delta > 0.0:
-                    wtouch[e] = 1
-                    _stage_wall(S, mw, i, w, e, nx_, ny_, nz_, delta, d, vel, omega, radius, mass, wall_v, whist)
-                    W[0, mw] = i
-                    W[1, mw] = w
-                    W[2, mw] = e
-                    mw += 1
-                    if mw == LAW_BLOCK:
-                        load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta,
-                                             mu, mu_r, roll_model, k_coh, dt)
-                        wall_touch += mw
-                        mw = 0
-                elif wtouch[e]:  # left the wall this step: forget the history (once)
-                    for c in range(whist.shape[1]):
-                        whist[e, c] = 0.0
-                    wtouch[e] = 0
-                e += _U(1)
-        if mw > 0:
-            load += _flush_walls(mw, S, W, whist, force, torque, wall_n, servo, y_star, g_star, beta, mu, mu_r,
-                                 roll_model, k_coh, dt)
-            wall_touch += mw
-        loads[b] = load
-        # 2. gravity and the kick (and the drift)
-        for i in range(_U(i0), _U(i1)):
-            if body[i] >= 0:  # a clump's sphere: no gravity, no kick (the clump integrator takes it)
-                continue
-            m = mass[i]
-            fx = force[i, 0] + m * gravity[0]
-            fy = force[i, 1] + m * gravity[1]
-            fz = force[i, 2] + m * gravity[2]
-            force[i, 0] = fx
-            force[i, 1] = fy
-            force[i, 2] = fz
-            a = half * dt / m
-            c = half * dt / inertia[i]
-            vel[i, 0] += a * fx
-            vel[i, 1] += a * fy
-            vel[i, 2] += a * fz
-            omega[i, 0] += c * torque[i, 0]
-            omega[i, 1] += c * torque[i, 1]
-            omega[i, 2] += c * torque[i, 2]
-            if half == 1.0:
-                far += _drift_one(i, pos, vel, dt, ref, lim)
+                m = mass[i]
+                fx = force[i, 0] + m * gravity[0]
+                fy = force[i, 1] + m * gravity[1]
+                fz = force[i, 2] + m * gravity[2]
+                force[i, 0] = fx
+                force[i, 1] = fy
+                force[i, 2] = fz
+                a = half * dt / m
+                c = half * dt / inertia[i]
+                vel[i, 0] += a * fx
+                vel[i, 1] += a * fy
+                vel[i, 2] += a * fz
+                omega[i, 0] += c * torque[i, 0]
+                omega[i, 1] += c * torque[i, 1]
+                omega[i, 2] += c * torque[i, 2]
+                if half == 1.0:
+                    far += _drift_one(i, pos, vel, dt, ref, lim)
     servo_load = 0.0
     for b in range(n_blocks):
         servo_load += loads[b]

@@ -376,6 +376,12 @@ class DEM:
         self.jtouch = np.zeros(self.nbr.size, np.uint8)  # touch in the order of the rows
         self.jtouch[rpos] = self.touch
         self._slot = np.empty((2, self.nbr.size), np.int32)  # pair-pass scratch: touching pairs, compacted
+        # the passes' work per block in the last step (they share their blocks among the threads by it);
+        # kept through a rebuild: the bed changes little from one list to the next
+        for name, rows in (("_pair_work", K.ROW_BLOCK), ("_gather_work", K.GATHER_BLOCK)):
+            blocks = (self.n + rows - 1) // rows
+            if getattr(self, name, None) is None or getattr(self, name).size != blocks:
+                setattr(self, name, np.zeros(blocks, np.int64))
         if getattr(self, "_scratch", None) is None:  # (the pair pass's and the planar walls' staged blocks)
             self._scratch = np.empty((numba.config.NUMBA_NUM_THREADS, K.pair_scratch_size()))
             self._wslot = np.empty((numba.config.NUMBA_NUM_THREADS, 3, K.LAW_BLOCK), np.uint64)
@@ -410,16 +416,19 @@ class DEM:
             self.mkey, self._mkey_new = self._mkey_new, self.mkey
             self.mhist, self._mhist_new = self._mhist_new, self.mhist
             self.mnorm, self._mnorm_new = self._mnorm_new, self.mnorm
-        # pairs as i, plus fadd/tadd, into force/torque; pairs as j into jrow
+        # pairs as i, plus fadd/tadd, into force/torque; pairs as j into jrow (each thread a run of blocks)
+        parts = numba.get_num_threads()
         pc = K.pair_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.start, self.nbr, self.rpos,
                            self.hist, self.touch, fadd, tadd, self.force, self.torque, self.jrow, self.jtouch,
-                           self._slot, self._scratch, y_star, g_star, beta, mu, mu_r, roll, k_coh, self.period, self.dt)
+                           self._slot, self._scratch, self._pair_work, parts, y_star, g_star, beta, mu, mu_r, roll,
+                           k_coh, self.period, self.dt)
         servo = -1 if self.servo is None else self.servo.wall
         wc, far, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
                                           self.body, self.rstart, self.jrow, self.jtouch, self.wall_p, self.wall_n,
                                           self.wall_v, self.wnear, self.wstart, self.whist, self.wtouch, self.force,
-                                          self.torque, self.gravity, self._scratch, self._wslot, y_star, g_star, beta,
-                                          mu, mu_r, roll, k_coh, servo, self.dt, half, self.ref, self.skin)
+                                          self.torque, self.gravity, self._scratch, self._wslot, self._gather_work,
+                                          parts, y_star, g_star, beta, mu, mu_r, roll, k_coh, servo, self.dt, half,
+                                          self.ref, self.skin)
         if len(self.bmass):
             far += self._clump_step(half, half == 1.0)
         if self.servo is not None:
