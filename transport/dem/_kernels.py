@@ -145,7 +145,7 @@ def balanced_parts(work, n_parts):
     p = 1
     acc = 0
     for b in range(n):
-        half = work[b] // 2  # (a cut falls after block b once the middle of b passes its share)
+        half = work[b] // 2  # (block b starts run p once its middle passes p shares of the work)
         while p < n_parts and (acc + half) * n_parts >= p * total:
             parts[p] = b
             p += 1
