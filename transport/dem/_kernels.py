@@ -25,10 +25,7 @@ from .contact import (
     plane_contact,
 )
 
-# The step alternates between several short parallel regions: OpenMP wakes its threads in a few
-# microseconds, TBB took ~170 us per region here (measured: 20x slower small systems). Prefer
-# OpenMP where it exists; this must be set before the first parallel call.
-numba.config.THREADING_LAYER_PRIORITY = ["omp", "tbb", "workqueue"]
+# OpenMP is preferred over TBB (transport/__init__.py sets the priority before any parallel call).
 
 
 
