@@ -160,37 +160,34 @@ def kernel_weights(position, cell_centre, cell_volume, sigma: float, own_cell, *
         raise ValueError("position contains NaN or infinite values")
     if n == 0:
         return sp.csr_matrix((0, k))
-    reach = KERNEL_REACH * float(sigma)
     g = kernel_grid(cc, sigma) if grid is None else grid
-    if len(g.centres) != k or g.h < reach * (1.0 - 1e-12):
-        raise ValueError(f"grid: {len(g.centres)} centres in bins of {g.h:g} m; this kernel needs the {k} cell "
-                         f"centres in bins of at least its reach {reach:g} m (kernel_grid)")
-    cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
-    return _kernel_matrix(x, g, cw, float(sigma), own)[1]
+    return _kernel_matrix(x, g, vol, float(sigma), cell_factor, own)[1]
 
 
 def kernel_locate(position, cell_volume, sigma: float, grid: CentreGrid, *, cell_factor=None):
     """Each grain's own cell (the nearest centre) and the kernel matrix, in one search of ``grid``
     (:func:`kernel_grid`): ``(own (n,) int64, W)``, the same as ``grid.nearest`` and :func:`kernel_weights`."""
+    if not (np.isfinite(sigma) and sigma > 0):
+        raise ValueError(f"sigma = {sigma!r} must be a finite number > 0 [m]")
     x = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
-    vol = np.asarray(cell_volume, dtype=np.float64)
-    k = len(grid.centres)
     if not np.all(np.isfinite(x)):
         raise ValueError("position contains NaN or infinite values")
     if len(x) == 0:
-        return np.zeros(0, np.int64), sp.csr_matrix((0, k))
-    if grid.h < KERNEL_REACH * float(sigma) * (1.0 - 1e-12):
-        raise ValueError(f"grid: bins of {grid.h:g} m; this kernel needs bins of at least its reach "
-                         f"{KERNEL_REACH * sigma:g} m (kernel_grid)")
+        return np.zeros(0, np.int64), sp.csr_matrix((0, len(grid.centres)))
+    return _kernel_matrix(x, grid, np.asarray(cell_volume, dtype=np.float64), float(sigma), cell_factor, None)
+
+
+def _kernel_matrix(x, g, vol, sigma, cell_factor, own):
+    """``(own, W)`` by the compiled passes (``_kernel_rows``) for grains ``x`` (n >= 1, finite) on grid ``g`` of
+    the ``len(vol)`` cells; ``own`` None: the nearest centre, from the same search (the bin grid's ring search
+    for a grain with no centre within reach). A grain with no centre within reach takes its own cell with
+    weight 1."""
+    n, k = len(x), len(vol)
+    reach = KERNEL_REACH * sigma
+    if len(g.centres) != k or g.h < reach * (1.0 - 1e-12):
+        raise ValueError(f"grid: {len(g.centres)} centres in bins of {g.h:g} m; this kernel needs the {k} cell "
+                         f"centres in bins of at least its reach {reach:g} m (kernel_grid)")
     cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
-    return _kernel_matrix(x, grid, cw, float(sigma), None)
-
-
-def _kernel_matrix(x, g, cw, sigma, own):
-    """``(own, W)`` by the compiled passes (``_kernel_rows``); ``own`` None: the nearest centre, from the same
-    search (the bin grid's ring search for a grain with no centre within reach). A grain with no centre within
-    reach takes its own cell with weight 1."""
-    n, k = len(x), len(g.centres)
     cap = np.empty(n, np.int64)
     used, near = np.empty(n, np.int64), np.empty(n, np.int64)
     with threads_for(n):
@@ -199,7 +196,7 @@ def _kernel_matrix(x, g, cw, sigma, own):
         np.cumsum(cap, out=slot[1:])
         cols, w = np.empty(slot[-1], np.int64), np.empty(slot[-1])
         _rows.fill_rows(x, g.binned, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order,
-                        (KERNEL_REACH * sigma) ** 2, sigma, slot, cols, w, used, near)
+                        reach * reach, sigma, slot, cols, w, used, near)
         lonely = np.nonzero(used == 0)[0]
         if own is None:
             own = near
