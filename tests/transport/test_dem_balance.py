@@ -1,9 +1,7 @@
 """The parallel passes cut their blocks among the threads by work (``_kernels.balanced_parts``):
 the cut covers every block once, in order, and no result depends on it."""
 
-import numba
 import numpy as np
-import pytest
 
 from transport.config import Material, rayleigh_time
 from transport.dem import DEM, box_walls
@@ -50,20 +48,14 @@ def bed(seed):
                box_walls(lo, hi), 0.05 * rayleigh_time(R, m))
 
 
-def test_results_do_not_depend_on_the_cut():
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 threads")
-    out = []
-    for threads in (1, 2):
-        numba.set_num_threads(threads)
-        try:
-            d = bed(3)
-            assert d.n >= 3 * K.ROW_BLOCK  # (several blocks of rows to cut)
-            d.run(300)
-            out.append(d)
-        finally:
-            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    a, b = out
+def test_results_do_not_depend_on_the_cut(at_one_and_two_threads):
+    def make():
+        d = bed(3)
+        assert d.n >= 3 * K.ROW_BLOCK  # (several blocks of rows to cut)
+        d.run(300)
+        return d
+
+    a, b = at_one_and_two_threads(make)
     # the cut at 2 threads is not simply half the blocks (the bottom rows carry the contacts)
     nb = a._pair_work.size
     work = np.diff(a.start[np.minimum(np.arange(nb + 1) * K.ROW_BLOCK, a.n)]) + K.TOUCH_WORK * a._pair_work

@@ -1,6 +1,5 @@
 """DEM state: checkpoint/resume, threads, insertion/removal ledger, periodic axes, servo wall, energy."""
 
-import numba
 import numpy as np
 import pytest
 
@@ -81,18 +80,13 @@ def test_memory_is_spent_only_on_what_is_used():
     assert np.allclose(d.vel[:, 2] - vz, 5e-6 * (1e-6 / d.mass - 9.81), rtol=1e-9, atol=0)
 
 
-def test_one_and_two_threads_give_identical_results():
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 threads")
-    out = []
-    for threads in (1, 2):
-        numba.set_num_threads(threads)
-        try:
-            d = mixed_system(3)
-            d.run(2000)
-            out.append((d.pos.copy(), d.bq.copy()))
-        finally:
-            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+def test_one_and_two_threads_give_identical_results(at_one_and_two_threads):
+    def make():
+        d = mixed_system(3)
+        d.run(2000)
+        return d.pos.copy(), d.bq.copy()
+
+    out = at_one_and_two_threads(make)
     assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
 
 

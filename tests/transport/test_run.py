@@ -148,22 +148,13 @@ def test_volume_fluid_model_on_the_layered_mesh(tmp_path):
     assert abs(sum(flows.values())) < 1e-8 * cfg.clean_rate  # continuity of the PISO step
 
 
-def test_same_metrics_at_one_and_two_threads(setup, tmp_path, monkeypatch):
+def test_same_metrics_at_one_and_two_threads(setup, tmp_path, monkeypatch, at_one_and_two_threads):
     # the DEM kernels parallel even for this tiny run (SERIAL_BELOW = 0); one writer per slot makes
     # the result independent of the thread count
-    import numba
-
     import transport.dem.engine as engine
 
-    if numba.config.NUMBA_NUM_THREADS < 2:
-        pytest.skip("needs 2 threads")
     cfg, geo = setup
     monkeypatch.setattr(engine, "SERIAL_BELOW", 0)
-    out = []
-    for threads in (1, 2):
-        numba.set_num_threads(threads)
-        try:
-            out.append(run(cfg, geo, tmp_path / f"t{threads}", progress=False, duration=0.002))
-        finally:
-            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    dirs = iter(("t1", "t2"))
+    out = at_one_and_two_threads(lambda: run(cfg, geo, tmp_path / next(dirs), progress=False, duration=0.002))
     assert out[0] == out[1]
