@@ -8,9 +8,12 @@ once with ``"volume"`` on the layered mesh (4 prisms across the gap, 1 mm in-pla
 model's mid-surface at 1 mm too), then reads both run folders' grain snapshots and prints, per
 snapshot: grains present, their mean height, the fraction within 1.5 d of the floor, their mean
 speed, and the grains that left. Writes ``OUT/settling_compare.png`` and ``OUT/settling_compare.csv``.
-``--skip-runs`` analyses existing folders; ``--gap-spread gaussian`` and ``--gap-cell-size 2`` [mm] change the
-gap run (``fluid.spread``, the mid-surface cell size), ``--volume-layers 8`` the 3-D run's cells across the gap. Also prints, per model, the range of the vertical fluid
-velocity in the snapshot nearest 0.1 s. Measures, does not assert.
+``--skip-runs`` analyses existing folders; ``--gap-spread gaussian``, ``--gap-cell-size 2`` [mm] and
+``--gap-closure brinkman`` change the gap run (``fluid.spread``, the mid-surface cell size, ``fluid.gap_closure``),
+``--volume-layers 8`` the 3-D run's cells across the gap. ``--only gap`` (or ``volume``) runs that model alone;
+the comparison then needs the other folder from an earlier run, else only that model's metrics are printed.
+Also prints, per model, the range of the vertical fluid velocity in the snapshot nearest 0.1 s. Measures,
+does not assert.
 """
 
 from __future__ import annotations
@@ -29,13 +32,15 @@ MODELS = ("gap", "volume")
 
 
 def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
-                volume_layers: int = 4) -> str:
+                volume_layers: int = 4, gap_closure: str = "parabolic") -> str:
     text = EXAMPLE.read_text()
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
     text = re.sub(r'^mesh = "tet"\n', f'mesh = "layered"\nlayers = {volume_layers}\n', text, flags=re.M)
     text = re.sub(r'^cell_size = "2 mm"\n', 'cell_size = "1 mm"\n', text, flags=re.M)
     fluid = f'model = "{model}"\n' + (f'spread = "{gap_spread}"\n' if model == "gap" else "")
+    if model == "gap" and gap_closure != "parabolic":
+        fluid += f'gap_closure = "{gap_closure}"\n'
     text = re.sub(r'^model = "volume"\n', fluid, text, flags=re.M)
     if model == "gap":
         text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{gap_cell_mm:g} mm"\n', text, flags=re.M)
@@ -95,17 +100,30 @@ def main(argv=None):
     ap.add_argument("--gap-spread", choices=("cell", "gaussian"), default="cell")
     ap.add_argument("--gap-cell-size", type=float, default=1.0, help="mid-surface cell size of the gap run [mm]")
     ap.add_argument("--volume-layers", type=int, default=4, help="prisms across the gap in the 3-D run")
+    ap.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic")
+    ap.add_argument("--only", choices=MODELS, default=None, help="run this model alone")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for model in MODELS:
-        if args.skip_runs:
+        if args.skip_runs or (args.only is not None and model != args.only):
             continue
         path = out / f"{model}.toml"
-        path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers))
+        path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers,
+                                    args.gap_closure))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3
+    present = [m for m in MODELS if (out / m / "snapshots").is_dir()]
+    if len(present) < 2:
+        for m in present:
+            print(f"{m} alone (no folder of the other model to compare with):")
+            print("| t [s] | present | mean_height_mm | near_floor | mean_speed_mm_s |")
+            print("|---|---|---|---|---|")
+            for r in snapshot_metrics(out / m, d):
+                print(f"| {r['time_s']:.2f} | {r['present']} | {r['mean_height_mm']:.4g} | {r['near_floor']:.3g} | "
+                      f"{r['mean_speed_mm_s']:.4g} |")
+        return
     table = {m: snapshot_metrics(out / m, d) for m in MODELS}
     n = min(len(t) for t in table.values())
     keys = ("present", "mean_height_mm", "near_floor", "mean_speed_mm_s")

@@ -10,13 +10,17 @@ interface")::
                               puts each in the grain's cell; the volume model spreads it with the
                               Gaussian kernel matrix W of ``transport.coupling.exchange`` (W.T v)
     gather(loc, phi)       -> (n,) a cell field at the grains (gap: the grain's cell; volume: W phi)
-    velocity_at(loc)       -> (n, 3) fluid velocity at the grains [m/s] (gap: the parabolic profile
-                              across the local aperture; volume: W U, the adjoint of the spread)
+    velocity_at(loc)       -> (n, 3) fluid velocity at the grains [m/s] (gap: the closure's profile
+                              across the local aperture, parabolic or Brinkman; volume: W U, the
+                              adjoint of the spread)
     vorticity_at(loc)      -> (n, 3) curl u at the grains [1/s] (gap: of the parabolic profile;
                               volume: W curl U, from the cell velocity gradient)
     implicit_drag          -> bool: the fluid takes the drag coefficient implicitly
     set_void_fraction(a)   -> per cell, (0, 1]
     set_particle_force(f)  -> (k, 3) force of the grains on the fluid per cell [N] (explicit)
+    set_grain_drag(loc, K) (explicit models only: the gap model) -> the grains' drag coefficients, spread
+                              like the force, for the Brinkman closure's β = spread(K) / V (nothing
+                              to do for the parabolic closure)
     set_drag_exchange(loc, K, u_p, other)   (implicit_drag models only) -> the source
                               S_exp - K_imp U of exchange.momentum_split (seed 004 eqs. 4–5)
     cell_exchange(x, u_p, r, ...)  (GapModel without a kernel only) -> the calls above fused for free
@@ -46,7 +50,6 @@ from .coupling.exchange import KERNELS, kernel_balance, kernel_grid, kernel_loca
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .coupling.centres import CentreGrid
-from .gap.laws import parabolic_velocity, parabolic_vorticity
 
 __all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange"]
 
@@ -92,6 +95,11 @@ class GapModel:
 
     name = "gap"
     implicit_drag = False
+
+    @property
+    def closure(self) -> str:
+        """The flow's profile across the gap, ``"parabolic"`` or ``"brinkman"`` (``GapFlow.closure``)."""
+        return self.flow.closure
 
     def __init__(self, flow, *, kernel_width: float | None = None, kernel: str = "balanced"):
         """``kernel_width`` [m]: None (each grain's volume and force into its own mid-surface cell, and the
@@ -169,6 +177,9 @@ class GapModel:
         """
         if self.kernel_width is not None:
             raise ValueError("cell_exchange is the per-cell coupling; this model spreads with a kernel")
+        if self.flow.closure != "parabolic":
+            raise ValueError(f"cell_exchange has the parabolic profile built in; this flow's closure is "
+                             f"{self.flow.closure!r} (use the general path: locate, spread, velocity_at)")
         if not (0 < floor <= 1):
             raise ValueError(f"floor = {floor!r} must lie in (0, 1]")
         if not (rho_f > 0 and mu_f > 0):
@@ -195,14 +206,27 @@ class GapModel:
         return u[loc.cell] if loc.weights is None else loc.weights @ u
 
     def velocity_at(self, loc: GapLocation) -> np.ndarray:
-        """The parabolic profile across the local aperture at the grains, (n, 3) [m/s], of the gap-averaged
-        velocity of the grain's cell (or its kernel mean)."""
-        return parabolic_velocity(self._mean_velocity(loc), loc.y_hat, self.flow.mesh.aperture[loc.cell])
+        """The closure's profile across the local aperture at the grains, (n, 3) [m/s], of the gap-averaged
+        velocity of the grain's cell (or its kernel mean): the parabola, or the Brinkman profile at the λ of
+        the grain's cell (``GapFlow.profile``)."""
+        return self.flow.profile(self._mean_velocity(loc), loc.y_hat, loc.cell)
 
     def vorticity_at(self, loc: GapLocation) -> np.ndarray:
-        """The profile's vorticity ``-12 (ŷ/b²) (n × ū)`` at the grains, (n, 3) [1/s]."""
-        m = self.flow.mesh
-        return parabolic_vorticity(self._mean_velocity(loc), loc.y_hat, m.aperture[loc.cell], m.normal[loc.cell])
+        """The profile's vorticity at the grains, (n, 3) [1/s]: ``-12 (ŷ/b²) (n × ū)`` for the parabola
+        (``GapFlow.profile_vorticity``)."""
+        return self.flow.profile_vorticity(self._mean_velocity(loc), loc.y_hat, loc.cell)
+
+    def set_grain_drag(self, loc: GapLocation | None, k) -> None:
+        """The grains' drag coefficients ``k`` (n,) [kg/s] for the Brinkman closure: ``β = spread(loc, k) / V``
+        per cell [kg/(m³ s)], spread as the momentum source is (own cell or the kernel), into
+        ``GapFlow.set_drag_density`` for the next solve. ``loc`` None: no grains, β = 0. With the parabolic
+        closure the flow has no use for it and nothing is done."""
+        if self.flow.closure != "brinkman":
+            return
+        if loc is None:
+            self.flow.set_drag_density(np.zeros(self.n_cells))
+            return
+        self.flow.set_drag_density(self.spread(loc, np.asarray(k, dtype=np.float64)) / self.cell_volume)
 
     def gather(self, loc: GapLocation, field) -> np.ndarray:
         """A cell field (k,) at the grains: the value of each grain's cell (or its kernel mean)."""

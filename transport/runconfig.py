@@ -201,7 +201,10 @@ class FluidConfig:
     Saffman–Mei and Magnus lift and the rotational drag torque on the grains (default false: drag and
     buoyancy only); ``spread``: how the gap model hands grains to its cells, ``"cell"`` (each into its own
     mid-surface cell, default) or ``"gaussian"`` (the 3-D model's kernel, 1.5 grain diameters wide, for
-    spreading and gathering alike; the volume model always uses it)."""
+    spreading and gathering alike; the volume model always uses it); ``gap_closure``: the gap model's
+    profile across the gap, ``"parabolic"`` (the clean-gap parabola and cubic-law friction, default) or
+    ``"brinkman"`` (the Brinkman slot of the grains' drag per unit volume: friction ``(12 μ/b²) φ(λ)``
+    and the Brinkman profile, docs/gap_model.md)."""
 
     viscosity: float
     density: float
@@ -210,6 +213,7 @@ class FluidConfig:
     model: str = "gap"
     lift: bool = False
     spread: str = "cell"
+    gap_closure: str = "parabolic"
 
 
 @dataclass(frozen=True)
@@ -392,7 +396,7 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 
 def _fluid_section(t: _Table) -> FluidConfig:
-    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread")
+    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -405,8 +409,12 @@ def _fluid_section(t: _Table) -> FluidConfig:
     if spread != "cell" and model != "gap":
         raise ValueError(f"{t.key('spread')} = {spread!r} is for model = 'gap' (the volume model always spreads "
                          "with its Gaussian kernel)")
+    closure = t.choice("gap_closure", ("parabolic", "brinkman"), "parabolic")
+    if closure != "parabolic" and model != "gap":
+        raise ValueError(f"{t.key('gap_closure')} = {closure!r} is for model = 'gap' (the volume model resolves "
+                         "the flow across the gap)")
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):

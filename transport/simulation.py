@@ -13,6 +13,7 @@ The step order, once (STYLE.md principle 6)::
           [fluid.lift] L, T <- Saffman–Mei + Magnus lift, rotational drag torque, from
                               fluid.vorticity_at(loc) and the grains' spin
           explicit (gap):       fluid source <- -spread(loc, K (u_f - u_p) + L)
+                                [gap_closure "brinkman"] fluid β <- spread(loc, K) / V, for its λ
           implicit (volume):    fluid K_imp = W.T K / V, S_exp = W.T (K u_p - L) / V   (seed 004 eqs. 4–5)
         fluid.step(n_sub dt)
         apply_fluid_forces():
@@ -192,6 +193,8 @@ class Simulation:
         if n == 0:
             self.fluid.set_void_fraction(np.ones(k))
             self.fluid.set_particle_force(np.zeros((k, 3)))
+            if not self.fluid.implicit_drag:
+                self.fluid.set_grain_drag(None, None)
             self._held = None
             return
         loc = self.fluid.locate(g["position"])
@@ -216,13 +219,15 @@ class Simulation:
             if lift is not None:
                 exchange = exchange + lift
             self.fluid.set_particle_force(self.fluid.spread(loc, -exchange))
+            self.fluid.set_grain_drag(loc, k_drag)
         self._held = {"loc": loc, "k": k_drag, "u_p": u_p, "lift": lift, "torque": torque, "exchange": exchange,
                       "volume": vol}
 
     def _fused(self) -> bool:
-        """The fused path applies: gap model in its own cells, free spheres only, no lift."""
+        """The fused path applies: gap model in its own cells with the parabolic profile, free spheres only,
+        no lift."""
         return (not self.lift and len(self.dem.bmass) == 0 and getattr(self.fluid, "cell_exchange", None) is not None
-                and self.fluid.kernel_width is None)
+                and self.fluid.kernel_width is None and self.fluid.closure == "parabolic")
 
     def apply_fluid_forces(self) -> None:
         """Fluid -> grains, after the fluid step: drag (+ lifts) and buoyancy into the DEM's external forces,

@@ -11,9 +11,14 @@ friction is the local cubic law by construction. See docs/gap_model.md.
     flow.solve_steady(); flow.flow_rates(); flow.write_vtu("gap.vtu")
 """
 
-from .flow import GapFlow, Pressure, StepInfo, Velocity
+from .flow import CLOSURES, GapFlow, Pressure, StepInfo, Velocity
 from .laws import (
     PROFILE_FACTOR,
+    brinkman_friction_factor,
+    brinkman_lambda,
+    brinkman_shear,
+    brinkman_velocity,
+    brinkman_vorticity,
     cubic_law_flow_rate,
     development_length,
     friction_coefficient,
@@ -31,6 +36,7 @@ __all__ = [
     "slot_mesh",
     "LINE_GROUPS",
     "GapFlow",
+    "CLOSURES",
     "Velocity",
     "Pressure",
     "StepInfo",
@@ -43,4 +49,9 @@ __all__ = [
     "parabolic_vorticity",
     "cubic_law_flow_rate",
     "development_length",
+    "brinkman_lambda",
+    "brinkman_friction_factor",
+    "brinkman_velocity",
+    "brinkman_shear",
+    "brinkman_vorticity",
 ]

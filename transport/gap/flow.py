@@ -44,11 +44,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels as K
-from .laws import (PROFILE_FACTOR, friction_coefficient, parabolic_velocity, parabolic_vorticity, transmissivity,
-                   wall_shear_stress)
+from .laws import (PROFILE_FACTOR, brinkman_friction_factor, brinkman_lambda, brinkman_velocity, brinkman_vorticity,
+                   friction_coefficient, parabolic_velocity, parabolic_vorticity, transmissivity, wall_shear_stress)
 from .mesh import GapMesh
 
-__all__ = ["Velocity", "Pressure", "GapFlow", "StepInfo"]
+__all__ = ["Velocity", "Pressure", "GapFlow", "StepInfo", "CLOSURES"]
+
+CLOSURES = ("parabolic", "brinkman")
+"""The profile across the gap: the clean-gap parabola (cubic law), or the Brinkman slot of the grains' drag."""
 
 _INTERIOR, _JUNCTION, _PRESSURE, _VELOCITY = 0, 1, 2, 3
 
@@ -138,7 +141,7 @@ def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
 
 
 _STATE_ARRAYS = ("alpha", "_alpha_link", "_alpha_prev", "particle_force", "pressure", "junction_pressure", "_c", "_s",
-                 "q_link", "u_link", "_residual", "velocity")
+                 "q_link", "u_link", "_residual", "velocity", "drag_density", "lam")
 """The arrays that change as the flow runs (the links and the mesh are rebuilt from the same inputs)."""
 
 
@@ -155,22 +158,40 @@ class GapFlow:
     bc : dict of str -> Velocity | Pressure
         Boundary conditions by line group; groups not named are walls (no flow).
         At least one Pressure group is needed in every connected part of the mesh.
+    closure : "parabolic" or "brinkman"
+        The profile across the gap. ``"parabolic"``: the clean gap's parabola and friction ``12 μ / b²``
+        whatever the loading. ``"brinkman"``: the fully developed Brinkman slot of the grains' drag
+        coefficient per unit volume β (:meth:`set_drag_density`): friction ``(12 μ / b²) φ(λ)`` and the
+        profile of :func:`~transport.gap.laws.brinkman_velocity`, ``λ = (b/2) √(β / (α μ))``.
 
     Notes
     -----
     State: link velocities (fluid at rest at first), cell pressures. Inputs for
     the coupling: :meth:`set_void_fraction` (α per cell) and
     :meth:`set_particle_force` (the force of the particles on the fluid in each
-    cell [N], an explicit source in the next solve).
+    cell [N], an explicit source in the next solve); with ``closure = "brinkman"``,
+    :meth:`set_drag_density` (β per cell).
+
+    Brinkman closure, when λ is taken: each solve first sets ``lam`` (k,) from the β and α set before it and
+    solves with it; ``lam`` then stays the λ the current velocity was computed with, and :meth:`velocity_at`,
+    :meth:`vorticity_at`, :meth:`wall_shear` and :meth:`friction` use it. In a coupled run
+    (``Simulation.step``: couple, fluid step, DEM sub-steps) fluid step n solves with λ^n = λ(β^n, α^n) of
+    coupling n, and coupling n + 1 gathers the ū^{n+1} of that step with the profile of that same λ^n:
+    a velocity and its profile always belong to one λ, and the grains' forces over the DEM sub-steps of
+    step n + 1 come from that pair. ``lam`` and ``drag_density`` are part of :meth:`state` (a resumed run
+    repeats the uninterrupted one).
     """
 
-    def __init__(self, mesh: GapMesh, *, mu: float, rho: float, bc: dict):
+    def __init__(self, mesh: GapMesh, *, mu: float, rho: float, bc: dict, closure: str = "parabolic"):
         if not isinstance(mesh, GapMesh):
             raise TypeError(f"mesh must be a GapMesh, got {type(mesh).__name__}")
         for name, v in (("mu", mu), ("rho", rho)):
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"{name} = {v!r} must be a finite number > 0")
+        if closure not in CLOSURES:
+            raise ValueError(f"closure = {closure!r} must be one of {CLOSURES}")
         self.mesh, self.mu, self.rho = mesh, float(mu), float(rho)
+        self.closure = closure
         self._build_links(bc)
         k = mesh.n_cells
         self.alpha = np.ones(k)
@@ -178,6 +199,8 @@ class GapFlow:
         self._alpha_link = np.ones(self.n_links)
         self.particle_force = np.zeros((k, 3))
         self._has_force = False
+        self.drag_density = np.zeros(k)  # β [kg/(m³ s)] for the next solve (Brinkman closure)
+        self.lam = np.zeros(k)  # λ of the last solve (Brinkman closure; 0: the parabola)
         self.u_link = np.zeros(self.n_links)
         self.pressure = np.zeros(k)
         self.junction_pressure = np.zeros(self.n_junctions)
@@ -324,7 +347,30 @@ class GapFlow:
         self.particle_force = f.copy()
         self._has_force = bool(np.any(f != 0))
 
+    def set_drag_density(self, beta) -> None:
+        """Drag coefficient of the grains per unit gap volume per cell, ``β = Σ K / V``, (k,) [kg/(m³ s)], >= 0;
+        it sets λ for the next solve (``closure = "brinkman"``; refused with the parabolic closure, which has
+        no use for it)."""
+        if self.closure != "brinkman":
+            raise ValueError(f"set_drag_density is for closure = 'brinkman'; this flow's closure is {self.closure!r}")
+        b = np.asarray(beta, dtype=np.float64)
+        if b.shape != (self.mesh.n_cells,):
+            raise ValueError(f"drag density must be ({self.mesh.n_cells},), got {b.shape}")
+        bad = ~(np.isfinite(b) & (b >= 0))
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            raise ValueError(f"drag density of cell {i} is {float(b[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
+        self.drag_density = b.copy()
+
     # ------------------------------------------------------------------ helpers
+    def _closure_factor(self):
+        """Brinkman closure: set ``lam`` from the drag density and α set for this solve and return the friction
+        factor φ along the links (k_links,); None for the parabolic closure."""
+        if self.closure != "brinkman":
+            return None
+        self.lam = brinkman_lambda(self.drag_density, self.alpha, self.mu, self.mesh.aperture)
+        return self._link_interp(brinkman_friction_factor(self.lam))
+
     def _link_interp(self, cell_values: np.ndarray) -> np.ndarray:
         """Cell values (k,) or (k, 3) at the links: distance-weighted for interior links, cell a's otherwise."""
         a = cell_values[self.link_a]
@@ -438,9 +484,16 @@ class GapFlow:
         With a particle force the link velocity is ``u = (-∂p/∂n + f_p/α) / κ``.
         """
         alpha_l = self._alpha_link
-        c = alpha_l * self.link_g
-        s = self.link_bap * self.link_l * self._link_force() / self.link_kappa
-        self._solve(c, s, np.zeros(self.mesh.n_cells), ("steady", self.alpha.tobytes()))
+        phi = self._closure_factor()
+        if phi is None:
+            c = alpha_l * self.link_g
+            s = self.link_bap * self.link_l * self._link_force() / self.link_kappa
+            key = ("steady", self.alpha.tobytes())
+        else:  # friction kappa phi: the conductance G / phi
+            c = alpha_l * self.link_g / phi
+            s = self.link_bap * self.link_l * self._link_force() / (self.link_kappa * phi)
+            key = ("steady", self.alpha.tobytes() + phi.tobytes())
+        self._solve(c, s, np.zeros(self.mesh.n_cells), key)
         self._alpha_prev = self.alpha.copy()
 
     def step(self, dt: float) -> StepInfo:
@@ -452,7 +505,9 @@ class GapFlow:
             A_k            <- (6/5) ū·∇ū at the links (upwind, explicit)
             u*_k           =  u^n_k - dt A_k + dt f_k / (ρ α_k)
             p^{n+1}        <- continuity at cells and junction nodes with
-                              u^{n+1}_k = (u*_k - dt/ρ (p_b - p_a)/d_k) / (1 + dt κ_k / ρ)
+                              u^{n+1}_k = (u*_k - dt/ρ (p_b - p_a)/d_k) / (1 + dt κ_k φ_k / ρ)
+                              (φ_k = 1 for the parabolic closure; Brinkman: λ <- β, α first,
+                              φ = brinkman_friction_factor(λ) at the links)
                               and the storage A b (α^{n+1} - α^n) / dt
             u^{n+1}, Q^{n+1}, ū^{n+1} per cell
 
@@ -466,14 +521,17 @@ class GapFlow:
             raise ValueError(f"dt = {dt!r} s gives an advective Courant number {courant:.3g} > 1; "
                              f"use dt <= {1.0 / courant_rate:.3g} s")
         alpha_l = self._alpha_link
-        r = 1.0 / (1.0 + dt * self.link_kappa / self.rho)
+        phi = self._closure_factor()
+        kappa = self.link_kappa if phi is None else self.link_kappa * phi
+        r = 1.0 / (1.0 + dt * kappa / self.rho)
         u_star = self.u_link - dt * adv + dt * self._link_force() / (self.rho * alpha_l)
         bl = alpha_l * self.link_bap * self.link_l
         c = bl * r * dt / (self.rho * self.link_d)
         s = bl * r * u_star
         m = self.mesh
         storage = m.area * m.aperture * (self.alpha - self._alpha_prev) / dt
-        self._solve(c, s, storage, (("step", float(dt)), self.alpha.tobytes()))
+        key = self.alpha.tobytes() if phi is None else self.alpha.tobytes() + phi.tobytes()
+        self._solve(c, s, storage, (("step", float(dt)), key))
         self._alpha_prev = self.alpha.copy()
         self.time += dt
         return StepInfo(float(dt), float(courant), float(np.max(np.abs(self._residual))))
@@ -528,15 +586,20 @@ class GapFlow:
         return p_a - (self.q_link[links] - self._s[links]) / self._c[links]
 
     def wall_shear(self) -> np.ndarray:
-        """Wall shear stress of the parabolic profile ``6 μ ū / b`` per cell, (k, 3) [Pa]."""
-        return wall_shear_stress(self.velocity, self.mesh.aperture, self.mu)
+        """Wall shear stress per cell, (k, 3) [Pa]: of the parabolic profile ``6 μ ū / b``; Brinkman closure
+        ``6 μ φ(λ) ū / b = (b/2) (friction) ū`` with the λ of the last solve."""
+        tau = wall_shear_stress(self.velocity, self.mesh.aperture, self.mu)
+        return tau if self.closure != "brinkman" else tau * brinkman_friction_factor(self.lam)[:, None]
 
     def friction(self) -> np.ndarray:
-        """Wall friction coefficient ``12 μ / b²`` per cell, (k,) [Pa s/m²]."""
-        return friction_coefficient(self.mesh.aperture, self.mu)
+        """Wall friction coefficient per cell, (k,) [Pa s/m²]: ``12 μ / b²``; Brinkman closure
+        ``(12 μ / b²) φ(λ)`` with the λ of the last solve."""
+        k = friction_coefficient(self.mesh.aperture, self.mu)
+        return k if self.closure != "brinkman" else k * brinkman_friction_factor(self.lam)
 
     def velocity_at(self, cells, y_hat) -> np.ndarray:
-        """Local fluid velocity across the gap, ``1.5 ū (1 - (2ŷ/b)²)``, (n, 3) [m/s].
+        """Local fluid velocity across the gap, ``1.5 ū (1 - (2ŷ/b)²)`` (Brinkman closure:
+        :func:`~transport.gap.laws.brinkman_velocity` at the cell's λ), (n, 3) [m/s].
 
         Parameters
         ----------
@@ -548,21 +611,39 @@ class GapFlow:
         cells = np.asarray(cells, dtype=np.int64)
         if cells.size and (cells.min() < 0 or cells.max() >= self.mesh.n_cells):
             raise ValueError(f"cells must lie in [0, {self.mesh.n_cells - 1}]")
-        return parabolic_velocity(self.velocity[cells], y_hat, self.mesh.aperture[cells])
+        return self.profile(self.velocity[cells], y_hat, cells)
+
+    def profile(self, u_mean, y_hat, cells) -> np.ndarray:
+        """The closure's velocity across the gap of a gap-mean ``u_mean`` (n, 3) [m/s] at ``y_hat`` (n,) [m] in
+        ``cells`` (n,) (their aperture and, for the Brinkman closure, their λ), (n, 3) [m/s]."""
+        b = self.mesh.aperture[cells]
+        if self.closure != "brinkman":
+            return parabolic_velocity(u_mean, y_hat, b)
+        return brinkman_velocity(u_mean, y_hat, b, self.lam[cells])
+
+    def profile_vorticity(self, u_mean, y_hat, cells) -> np.ndarray:
+        """The vorticity of :meth:`profile`, (n, 3) [1/s] (arguments as there)."""
+        m = self.mesh
+        if self.closure != "brinkman":
+            return parabolic_vorticity(u_mean, y_hat, m.aperture[cells], m.normal[cells])
+        return brinkman_vorticity(u_mean, y_hat, m.aperture[cells], self.lam[cells], m.normal[cells])
 
     def vorticity_at(self, cells, y_hat) -> np.ndarray:
-        """Vorticity of the profile across the gap, ``-12 (ŷ/b²) (n × ū)``, (n, 3) [1/s] (arguments as
-        :meth:`velocity_at`; :func:`transport.gap.laws.parabolic_vorticity`)."""
+        """Vorticity of the profile across the gap, ``-12 (ŷ/b²) (n × ū)`` (Brinkman closure: of its profile),
+        (n, 3) [1/s] (arguments as :meth:`velocity_at`; :func:`transport.gap.laws.parabolic_vorticity`)."""
         cells = np.asarray(cells, dtype=np.int64)
         if cells.size and (cells.min() < 0 or cells.max() >= self.mesh.n_cells):
             raise ValueError(f"cells must lie in [0, {self.mesh.n_cells - 1}]")
-        m = self.mesh
-        return parabolic_vorticity(self.velocity[cells], y_hat, m.aperture[cells], m.normal[cells])
+        return self.profile_vorticity(self.velocity[cells], y_hat, cells)
 
     def fields(self) -> dict:
-        """Cell fields for output: pressure [Pa], velocity [m/s], wall_shear [Pa], aperture [m], void_fraction."""
-        return {"pressure": self.pressure, "velocity": self.velocity, "wall_shear": self.wall_shear(),
-                "aperture": self.mesh.aperture, "mid_offset": self.mesh.mid_offset, "void_fraction": self.alpha}
+        """Cell fields for output: pressure [Pa], velocity [m/s], wall_shear [Pa], aperture [m], void_fraction
+        (and, with the Brinkman closure, ``brinkman_lambda`` [-])."""
+        out = {"pressure": self.pressure, "velocity": self.velocity, "wall_shear": self.wall_shear(),
+               "aperture": self.mesh.aperture, "mid_offset": self.mesh.mid_offset, "void_fraction": self.alpha}
+        if self.closure == "brinkman":
+            out["brinkman_lambda"] = self.lam
+        return out
 
     def write_vtu(self, path) -> None:
         """The cell fields on the mid-surfaces as VTK ``.vtu`` (meshio), atomically."""

@@ -15,6 +15,24 @@ fractures", Transport in Porous Media 23, 1-30 (cubic law, local cubic law);
 Witherspoon et al. (1980), Water Resour. Res. 16, 1016-1024 (cubic law);
 Gondret & Rabaud (1997), Phys. Fluids 9, 3267 (gap-averaged momentum with the
 6/5 factor and the 12 ν/b² friction: the "Hele-Shaw with inertia" model).
+
+The Brinkman closure (``fluid.gap_closure = "brinkman"``): grains spread uniformly
+across the gap, with drag coefficient per unit volume ``β = Σ K / V`` [kg/(m³ s)],
+moving at ``v``. Fully developed flow across the gap ``ŷ ∈ [-h, h]``, ``h = b/2``,
+``G = -∂p/∂x``:
+
+    α μ w'' - β (w - v) + α G = 0,   w(±h) = 0                    (Brinkman 1947)
+    δ = √(α μ / β),  λ = h / δ = (b/2) √(β / (α μ)),  T(λ) = tanh(λ) / λ
+    w(ŷ) = (v + αG/β) (1 - cosh(ŷ/δ) / cosh λ),   w̄ = (v + αG/β) (1 - T)
+    w(ŷ) = w̄ (1 - cosh(2λŷ/b) / cosh λ) / (1 - T)      -> 1.5 w̄ (1 - (2ŷ/b)²) as λ -> 0
+    wall friction per unit gap volume = α 2 τ_w / b = (12 α μ / b²) φ(λ) w̄,
+    φ(λ) = λ² T / (3 (1 - T)),  φ(0) = 1,  φ -> λ/3 as λ -> ∞
+
+So the closure multiplies the clean-gap friction ``12 μ / b²`` by ``φ(λ)`` and gives a
+grain the Brinkman profile; the gap-mean drag ``β (w̄ - v)`` is unchanged. References:
+Brinkman (1947), Appl. Sci. Res. A1, 27 (the equation); the channel solution is
+standard, e.g. Nield & Bejan, "Convection in Porous Media" (Springer, 5th ed. 2017),
+section 4.5 (fully developed flow in a channel filled with a Brinkman medium).
 Each function takes scalars or numpy arrays.
 """
 
@@ -31,6 +49,11 @@ __all__ = [
     "parabolic_vorticity",
     "cubic_law_flow_rate",
     "development_length",
+    "brinkman_lambda",
+    "brinkman_friction_factor",
+    "brinkman_velocity",
+    "brinkman_shear",
+    "brinkman_vorticity",
 ]
 
 PROFILE_FACTOR = 6.0 / 5.0
@@ -136,3 +159,164 @@ def development_length(u_mean, b, rho, mu):
     Chu & Babarutsi 1988, J. Hydraul. Eng. 114, 1257, friction length h / c_f).
     """
     return PROFILE_FACTOR * rho * u_mean * b**2 / (12.0 * mu)
+
+
+# --------------------------------------------------------------------------- the Brinkman closure
+
+_LAM_SERIES = 0.05
+"""Below this ``λ``, ``1 - T`` and ``φ`` are taken from their series (``1 - tanh(λ)/λ`` loses digits there)."""
+_LAM_PROFILE_SERIES = 1e-3
+"""Below this ``λ`` the profile and its slope are taken from their series to λ⁴ (error below 1e-17)."""
+
+
+def brinkman_lambda(beta, alpha, mu, b):
+    """``λ = (b/2) √(β / (α μ))`` [-]: the half-aperture over the Brinkman screening length ``√(α μ / β)``.
+
+    Parameters
+    ----------
+    beta : float or array [kg/(m³ s)], >= 0
+        Drag coefficient of the grains per unit gap volume, ``Σ K / V``.
+    alpha : float or array [-], in (0, 1]
+        Fluid volume fraction.
+    mu : float [Pa s]
+    b : float or array [m]
+        Local aperture.
+    """
+    beta = np.asarray(beta, dtype=np.float64)
+    return 0.5 * np.asarray(b, dtype=np.float64) * np.sqrt(beta / (np.asarray(alpha, dtype=np.float64) * mu))
+
+
+def _one_minus_t(lam):
+    """``1 - tanh(λ)/λ``, (its series below ``_LAM_SERIES``: λ²/3 - 2λ⁴/15 + 17λ⁶/315 - 62λ⁸/2835
+    + 1382λ¹⁰/155925 - 21844λ¹²/6081075, error below 1e-16 relative there)."""
+    lam = np.asarray(lam, dtype=np.float64)
+    x = lam * lam
+    series = x * (1.0 / 3.0 + x * (-2.0 / 15.0 + x * (17.0 / 315.0 + x * (-62.0 / 2835.0 + x * (
+        1382.0 / 155925.0 - x * 21844.0 / 6081075.0)))))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direct = 1.0 - np.tanh(lam) / lam
+    return np.where(lam < _LAM_SERIES, series, direct)
+
+
+def brinkman_friction_factor(lam):
+    """Wall friction of the Brinkman slot over that of the clean gap at the same mean velocity, ``φ(λ)`` [-].
+
+    ``φ(λ) = λ² T / (3 (1 - T))``, ``T = tanh(λ)/λ``: the friction per unit gap volume is
+    ``(12 α μ / b²) φ(λ) w̄`` (module docstring). ``φ(0) = 1`` (the cubic law), ``φ = 1 + λ²/15 - λ⁴/525
+    + 2λ⁶/23625 - 37λ⁸/9095625 + ...`` (used below λ = 0.05, error below 1e-15), ``φ -> λ²/(3 (λ - 1))``
+    for large λ (tanh λ = 1 to rounding from λ = 19). Brinkman (1947); Nield & Bejan (2017), 4.5.
+
+    Parameters
+    ----------
+    lam : float or array [-], >= 0
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    x = lam * lam
+    series = 1.0 + x * (1.0 / 15.0 + x * (-1.0 / 525.0 + x * (2.0 / 23625.0 - x * 37.0 / 9095625.0)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        direct = x * (np.tanh(lam) / lam) / (3.0 * _one_minus_t(lam))
+    return np.where(lam < _LAM_SERIES, series, direct)
+
+
+def _shape(s, lam):
+    """``w / w̄`` at ``s = 2ŷ/b`` (|s| <= 1): ``(1 - cosh(λs)/cosh λ) / (1 - T)``.
+
+    ``1 - cosh(λs)/cosh λ = expm1(-λ(1-|s|)) expm1(-λ(1+|s|)) / (1 + e^{-2λ})``: no overflow at large λ, no
+    cancellation at small λ. Below ``_LAM_PROFILE_SERIES`` the series ``1.5 (1 - s²) + λ² (-1/40 + 3s²/20
+    - s⁴/8) + λ⁴ (11/8400 - 27s²/2800 + s⁴/80 - s⁶/240)``."""
+    a = np.abs(s)
+    x = lam * lam
+    s2 = s * s
+    series = (1.5 * (1.0 - s2) + x * (-1.0 / 40.0 + s2 * (3.0 / 20.0 - s2 / 8.0))
+              + x * x * (11.0 / 8400.0 + s2 * (-27.0 / 2800.0 + s2 * (1.0 / 80.0 - s2 / 240.0))))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        num = np.expm1(-lam * (1.0 - a)) * np.expm1(-lam * (1.0 + a)) / (1.0 + np.exp(-2.0 * lam))
+        direct = num / _one_minus_t(lam)
+    return np.where(lam < _LAM_PROFILE_SERIES, series, direct)
+
+
+def _shape_slope(s, lam):
+    """``d(w / w̄)/ds`` at ``s = 2ŷ/b`` (|s| <= 1): ``-λ sinh(λs) / (cosh λ (1 - T))``, with
+    ``sinh(λs)/cosh λ = -sign(s) e^{-λ(1-|s|)} expm1(-2λ|s|) / (1 + e^{-2λ})``; below
+    ``_LAM_PROFILE_SERIES`` the series ``-3s + λ² (3s/10 - s³/2) + λ⁴ (-27s/1400 + s³/20 - s⁵/40)``."""
+    a = np.abs(s)
+    x = lam * lam
+    s2 = s * s
+    series = s * (-3.0 + x * (3.0 / 10.0 - s2 / 2.0) + x * x * (-27.0 / 1400.0 + s2 * (1.0 / 20.0 - s2 / 40.0)))
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        ratio = -np.sign(s) * np.exp(-lam * (1.0 - a)) * np.expm1(-2.0 * lam * a) / (1.0 + np.exp(-2.0 * lam))
+        direct = -lam * ratio / _one_minus_t(lam)
+    return np.where(lam < _LAM_PROFILE_SERIES, series, direct)
+
+
+def brinkman_velocity(u_mean, y_hat, b, lam):
+    """Local velocity of the Brinkman slot at ``y_hat`` from the mid-surface [m/s] (module docstring):
+
+        w(ŷ) = ū (1 - cosh(2λŷ/b) / cosh λ) / (1 - tanh(λ)/λ)
+
+    Its gap mean is ``ū``; zero at the walls and outside the gap (as :func:`parabolic_velocity`); where
+    ``λ = 0`` exactly :func:`parabolic_velocity` itself (the same bits). Brinkman (1947); Nield & Bejan
+    (2017), 4.5.
+
+    Parameters
+    ----------
+    u_mean : float or (..., 3) array [m/s]
+        Gap-averaged velocity.
+    y_hat : float or (...,) array [m]
+        Signed distance from the mid-surface.
+    b : float or (...,) array [m]
+        Local aperture.
+    lam : float or (...,) array [-], >= 0
+        :func:`brinkman_lambda` of the place.
+    """
+    u = np.asarray(u_mean, dtype=np.float64)
+    s = 2.0 * np.asarray(y_hat, dtype=np.float64) / np.asarray(b, dtype=np.float64)
+    lam = np.asarray(lam, dtype=np.float64)
+    par = 1.5 * np.clip(1.0 - s ** 2, 0.0, None)
+    inside = np.abs(s) <= 1.0
+    sc = np.where(inside, s, 0.0)
+    shape = np.where(lam == 0.0, par, np.where(inside, _shape(sc, lam), 0.0))
+    if u.ndim == np.ndim(shape) + 1:
+        shape = shape[..., None]
+    return u * shape
+
+
+def _slope_coefficient(y_hat, b, lam):
+    """``g`` with ``dw/dŷ = g ū`` [1/m]: ``(2/b) d(w/w̄)/ds``; ``-12 ŷ / b²`` where λ = 0; 0 outside the gap."""
+    y = np.asarray(y_hat, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    lam = np.asarray(lam, dtype=np.float64)
+    s = 2.0 * y / b
+    inside = np.abs(y) <= 0.5 * b
+    sc = np.where(np.abs(s) <= 1.0, s, 0.0)
+    g = np.where(lam == 0.0, -12.0 * y / b**2, 2.0 / b * _shape_slope(sc, lam))
+    return np.where(inside, g, 0.0)
+
+
+def brinkman_shear(u_mean, y_hat, b, lam):
+    """``dw/dŷ`` of :func:`brinkman_velocity` [1/s], shaped like ``u_mean``:
+
+        dw/dŷ = -(2λ/b) ū sinh(2λŷ/b) / (cosh λ (1 - tanh(λ)/λ))     (-> -12 ū ŷ / b² as λ -> 0)
+
+    Zero outside the gap. At the wall ``|dw/dŷ| = (6 |ū| / b) φ(λ)``: the wall shear stress is
+    ``μ |dw/dŷ| = 6 μ φ(λ) |ū| / b`` (:func:`brinkman_friction_factor`). Arguments as :func:`brinkman_velocity`.
+    """
+    u = np.asarray(u_mean, dtype=np.float64)
+    g = _slope_coefficient(y_hat, b, lam)
+    if u.ndim == np.ndim(g) + 1:
+        g = g[..., None]
+    return g * u
+
+
+def brinkman_vorticity(u_mean, y_hat, b, lam, normal):
+    """Vorticity of the Brinkman profile at ``y_hat`` [1/s], (..., 3): ``curl u = g(ŷ) (n × ū)`` with
+    ``dw/dŷ = g ū`` (:func:`brinkman_shear`), as :func:`parabolic_vorticity` (the same bits where λ = 0).
+
+    Parameters
+    ----------
+    u_mean : (..., 3) array [m/s]; y_hat : (...,) [m]; b : (...,) [m]; lam : (...,) [-], >= 0
+    normal : (..., 3) array [-], unit normal of the mid-surface
+    """
+    u = np.asarray(u_mean, dtype=np.float64)
+    g = _slope_coefficient(y_hat, b, lam)
+    return g[..., None] * np.cross(np.asarray(normal, dtype=np.float64), u)
