@@ -21,7 +21,8 @@ Options: ``--spread cell|gaussian`` (gap; default gaussian, the kernel of the 3-
 ``--height MM`` (the slot's height), ``--viscosity CP`` (5), ``--x0 MM`` (where the cloud, slug or patch starts), ``--z0 MM`` (the force
 patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7), ``--patch-alpha A`` (its void fraction, 1),
 ``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile),
-``--gap-closure brinkman`` (gap only: ``fluid.gap_closure``, the Brinkman profile and friction of the grains' drag).
+``--gap-closure brinkman`` (gap only: ``fluid.gap_closure``, the Brinkman profile and friction of the grains' drag),
+``--gap-edges no_slip`` (gap only: ``fluid.gap_edges``, the in-plane viscous stress with no-slip floor and ceiling).
 Prints per sample: mean height, the fraction within 1.5 d of the floor, mean grain and fluid velocities.
 Measures, does not assert.
 """
@@ -49,7 +50,8 @@ def make(args, model: str):
     from transport.runner import build_simulation
 
     text = config_text(model, 1.0, args.spread, args.cell_size, args.layers,
-                       args.gap_closure if model == "gap" else "parabolic")
+                       args.gap_closure if model == "gap" else "parabolic",
+                       args.gap_edges if model == "gap" else "free_slip")
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{args.cell_size:g} mm"\n', text, flags=re.M)
     text = re.sub(r'^inlet_velocity = .*\n', f'inlet_velocity = "{args.inflow}"\n', text, flags=re.M)
     text = re.sub(r'^height = "0.01 m"\n', f'height = "{args.height * 1e-3:g} m"\n', text, flags=re.M)
@@ -200,9 +202,11 @@ def main(argv=None):
     ap.add_argument("--patch-alpha", type=float, default=1.0, help="void fraction on the force patch")
     ap.add_argument("--gap-ubar", action="store_true")
     ap.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic")
+    ap.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip")
     args = ap.parse_args(argv)
     label = (f"{args.probe} {args.model}" + (f"/{args.spread}" if args.model == "gap" else f" {args.layers} layers")
              + (" (ū)" if args.gap_ubar else "") + (" brinkman" if args.gap_closure == "brinkman" else "")
+             + (" no-slip edges" if args.gap_edges == "no_slip" else "")
              + f", inflow {args.inflow}")
     if args.probe == "single":
         for y in (0.0, 0.5e-3):

@@ -204,7 +204,9 @@ class FluidConfig:
     spreading and gathering alike; the volume model always uses it); ``gap_closure``: the gap model's
     profile across the gap, ``"parabolic"`` (the clean-gap parabola and cubic-law friction, default) or
     ``"brinkman"`` (the Brinkman slot of the grains' drag per unit volume: friction ``(12 μ/b²) φ(λ)``
-    and the Brinkman profile, docs/gap_model.md)."""
+    and the Brinkman profile, docs/gap_model.md); ``gap_edges``: ``"free_slip"`` (no in-plane viscous
+    stress, default) or ``"no_slip"`` (the in-plane viscous stress ``μ ∇²ū`` with no-slip wall edges: the
+    floor and ceiling of a slot)."""
 
     viscosity: float
     density: float
@@ -214,6 +216,7 @@ class FluidConfig:
     lift: bool = False
     spread: str = "cell"
     gap_closure: str = "parabolic"
+    gap_edges: str = "free_slip"
 
 
 @dataclass(frozen=True)
@@ -396,7 +399,8 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 
 def _fluid_section(t: _Table) -> FluidConfig:
-    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure")
+    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure",
+                 "gap_edges")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -413,8 +417,12 @@ def _fluid_section(t: _Table) -> FluidConfig:
     if closure != "parabolic" and model != "gap":
         raise ValueError(f"{t.key('gap_closure')} = {closure!r} is for model = 'gap' (the volume model resolves "
                          "the flow across the gap)")
+    edges = t.choice("gap_edges", ("free_slip", "no_slip"), "free_slip")
+    if edges != "free_slip" and model != "gap":
+        raise ValueError(f"{t.key('gap_edges')} = {edges!r} is for model = 'gap' (the volume model has no-slip "
+                         "walls)")
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread, closure)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):

@@ -95,7 +95,8 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
 
         width = 1.5 * min(cfg.diameters) if cfg.fluid.spread == "gaussian" else None
         fluid = GapModel(GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
-                                 bc={"inlet": Velocity(u_edge), **outlets}, closure=cfg.fluid.gap_closure),
+                                 bc={"inlet": Velocity(u_edge), **outlets}, closure=cfg.fluid.gap_closure,
+                                 edges=cfg.fluid.gap_edges),
                          kernel_width=width)
     injector = Injector(cfg.injection.stages, cfg.particles.density)
     return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,

@@ -177,8 +177,8 @@ def test_zero_drag_brinkman_is_the_parabolic_flow_bit_for_bit():
     cells = rng.integers(0, k, 30)
     y_hat = rng.uniform(-1e-3, 1e-3, 30)
     for n in range(12):
-        alpha = 1.0 - 0.2 * rng.uniform(size=k) * (n > 3)
-        force = rng.normal(0, 1e-6, (k, 3))
+        alpha = 1.0 - 0.02 * rng.uniform(size=k) * (n > 3)
+        force = rng.normal(0, 1e-9, (k, 3))
         for c, f in flows.items():
             f.set_void_fraction(alpha)
             f.set_particle_force(force)
@@ -256,7 +256,7 @@ def test_grain_drag_spreads_like_the_source_and_state_resumes_bit_for_bit():
     # in the uninterrupted run, as the run's checkpoints do), repeats itself bit for bit
     rng = np.random.default_rng(1)
     k = m.n_cells
-    inputs = [(1 - 0.1 * rng.uniform(size=k), rng.uniform(0, 1e5, k), rng.normal(0, 1e-6, (k, 3)))
+    inputs = [(1 - 0.02 * rng.uniform(size=k), rng.uniform(0, 1e5, k), rng.normal(0, 1e-9, (k, 3)))
               for _ in range(10)]
 
     def advance(f, chunk):

@@ -48,10 +48,13 @@ from .laws import (PROFILE_FACTOR, brinkman_friction_factor, brinkman_lambda, br
                    friction_coefficient, parabolic_velocity, parabolic_vorticity, transmissivity, wall_shear_stress)
 from .mesh import GapMesh
 
-__all__ = ["Velocity", "Pressure", "GapFlow", "StepInfo", "CLOSURES"]
+__all__ = ["Velocity", "Pressure", "GapFlow", "StepInfo", "CLOSURES", "EDGES"]
 
 CLOSURES = ("parabolic", "brinkman")
 """The profile across the gap: the clean-gap parabola (cubic law), or the Brinkman slot of the grains' drag."""
+EDGES = ("free_slip", "no_slip")
+"""The in-plane stress: none, the wall edges free-slip (the Hele-Shaw model); or the in-plane viscous stress
+``μ ∇²ū`` with ``ū = 0`` on the wall edges (the Brinkman–Hele-Shaw model)."""
 
 _INTERIOR, _JUNCTION, _PRESSURE, _VELOCITY = 0, 1, 2, 3
 
@@ -163,6 +166,13 @@ class GapFlow:
         whatever the loading. ``"brinkman"``: the fully developed Brinkman slot of the grains' drag
         coefficient per unit volume β (:meth:`set_drag_density`): friction ``(12 μ / b²) φ(λ)`` and the
         profile of :func:`~transport.gap.laws.brinkman_velocity`, ``λ = (b/2) √(β / (α μ))``.
+    edges : "free_slip" or "no_slip"
+        ``"free_slip"``: no in-plane viscous stress, so the wall edges of the mid-surface (a slot's floor and
+        ceiling) are free-slip. ``"no_slip"``: the momentum equation gains the in-plane viscous stress
+        ``μ ∇²ū`` (the gap average of ``μ ∇²_∥ u``; the Brinkman term of Hele-Shaw flow, Zeng et al. 2003,
+        J. Fluid Mech. 490, 97; Gondret et al. 1997, Phys. Fluids 9, 1841), explicit, on the two-point cell
+        Laplacian of the cell velocities, with ``ū = 0`` on every wall edge (edges of one cell without a
+        boundary condition). Junction and inlet/outlet edges carry no viscous stress.
 
     Notes
     -----
@@ -182,7 +192,8 @@ class GapFlow:
     repeats the uninterrupted one).
     """
 
-    def __init__(self, mesh: GapMesh, *, mu: float, rho: float, bc: dict, closure: str = "parabolic"):
+    def __init__(self, mesh: GapMesh, *, mu: float, rho: float, bc: dict, closure: str = "parabolic",
+                 edges: str = "free_slip"):
         if not isinstance(mesh, GapMesh):
             raise TypeError(f"mesh must be a GapMesh, got {type(mesh).__name__}")
         for name, v in (("mu", mu), ("rho", rho)):
@@ -192,7 +203,12 @@ class GapFlow:
             raise ValueError(f"closure = {closure!r} must be one of {CLOSURES}")
         self.mesh, self.mu, self.rho = mesh, float(mu), float(rho)
         self.closure = closure
+        if edges not in EDGES:
+            raise ValueError(f"edges = {edges!r} must be one of {EDGES}")
+        self.edges = edges
         self._build_links(bc)
+        if edges == "no_slip":
+            self._build_viscous()
         k = mesh.n_cells
         self.alpha = np.ones(k)
         self._alpha_prev = np.ones(k)
@@ -308,6 +324,37 @@ class GapFlow:
         self._cf_face = order.astype(np.int64)
         self._cf_start = np.concatenate([[0], np.cumsum(np.bincount(m.face_cell, minlength=k))]).astype(np.int64)
         self._check_components()
+
+    def _build_viscous(self) -> None:
+        """The two-point cell Laplacian: interior links ``l / d`` (centre to centre), wall faces ``l / d_f``
+        (centre to edge, ``ū = 0`` there), per unit cell area."""
+        m = self.mesh
+        inner = self._inner
+        self._visc_a, self._visc_b = self.link_a[inner], self.link_b[inner]
+        self._visc_c = self.link_l[inner] / self.link_d[inner]
+        used = np.zeros(len(m.face_cell), bool)
+        used[self.link_face_a] = True
+        used[self.link_face_b[inner]] = True
+        wall = ~used & (m.edge_n_cells[m.face_edge] == 1)
+        self._wall_cell = m.face_cell[wall]
+        self._wall_c = m.edge_length[m.face_edge[wall]] / m.face_dist[wall]
+        k = m.n_cells
+        total = _sum_by(self._visc_a, self._visc_c, k) + _sum_by(self._visc_b, self._visc_c, k)
+        total += _sum_by(self._wall_cell, self._wall_c, k)
+        self._visc_rate = float(np.max(total / m.area)) * self.mu / self.rho  # explicit stability: dt rate <= 1
+
+    def _viscous(self) -> np.ndarray:
+        """``(μ/ρ) ∇²ū`` along every link [m/s²] (two-point cell Laplacian, ``ū = 0`` on wall edges)."""
+        m = self.mesh
+        k = m.n_cells
+        u = self.velocity
+        flux = self._visc_c[:, None] * (u[self._visc_b] - u[self._visc_a])
+        lap = _sum_by(self._visc_a, flux, k) - _sum_by(self._visc_b, flux, k)
+        lap -= _sum_by(self._wall_cell, self._wall_c[:, None] * u[self._wall_cell], k)
+        lap *= (self.mu / self.rho) / m.area[:, None]
+        nrm = m.normal
+        lap -= np.sum(lap * nrm, axis=1)[:, None] * nrm  # in the cell plane
+        return K.link_component(np.ascontiguousarray(lap), self.link_a, self._lb_cell, self.link_wa, self.link_n)
 
     def _check_components(self) -> None:
         from scipy.sparse import coo_matrix
@@ -503,7 +550,7 @@ class GapFlow:
 
             ū^n per cell   <- link fluxes (Perot reconstruction)
             A_k            <- (6/5) ū·∇ū at the links (upwind, explicit)
-            u*_k           =  u^n_k - dt A_k + dt f_k / (ρ α_k)
+            u*_k           =  u^n_k - dt A_k + dt f_k / (ρ α_k)    [+ dt (μ/ρ) ∇²ū^n at k: edges "no_slip"]
             p^{n+1}        <- continuity at cells and junction nodes with
                               u^{n+1}_k = (u*_k - dt/ρ (p_b - p_a)/d_k) / (1 + dt κ_k φ_k / ρ)
                               (φ_k = 1 for the parabolic closure; Brinkman: λ <- β, α first,
@@ -520,11 +567,16 @@ class GapFlow:
         if courant > 1.0:
             raise ValueError(f"dt = {dt!r} s gives an advective Courant number {courant:.3g} > 1; "
                              f"use dt <= {1.0 / courant_rate:.3g} s")
+        if self.edges == "no_slip" and dt * self._visc_rate > 1.0:
+            raise ValueError(f"dt = {dt!r} s exceeds the explicit in-plane viscous limit (edges = 'no_slip'): "
+                             f"use dt <= {1.0 / self._visc_rate:.3g} s")
         alpha_l = self._alpha_link
         phi = self._closure_factor()
         kappa = self.link_kappa if phi is None else self.link_kappa * phi
         r = 1.0 / (1.0 + dt * kappa / self.rho)
         u_star = self.u_link - dt * adv + dt * self._link_force() / (self.rho * alpha_l)
+        if self.edges == "no_slip":
+            u_star = u_star + dt * self._viscous()
         bl = alpha_l * self.link_bap * self.link_l
         c = bl * r * dt / (self.rho * self.link_d)
         s = bl * r * u_star
