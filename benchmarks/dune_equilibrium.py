@@ -5,7 +5,8 @@
     python benchmarks/dune_equilibrium.py OUT --inlet-velocity 0.08   # the same slot at another rate
     python benchmarks/dune_equilibrium.py OUT3D --model volume --compare OUT   # the 3-D model, beside the gap's
 
-``--gap-closure brinkman`` runs the gap model with the Brinkman closure (``fluid.gap_closure``), ``--duration S``
+``--gap-closure brinkman`` runs the gap model with the Brinkman closure (``fluid.gap_closure``), ``--gap-edges
+no_slip`` with the in-plane viscous stress and no-slip floor and ceiling (``fluid.gap_edges``), ``--duration S``
 shortens (or lengthens) the run. ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
 across the gap, 1 mm in-plane cells) and 25 DEM steps per fluid step (fluid dt 1.25e-4 s, a hundredth
 of the grains' Stokes response time 0.011 s); ``--compare OUT`` prints the two bed-height series side
@@ -86,6 +87,8 @@ def main(argv=None) -> int:
                    help="fluid model (default gap, the config's; volume: written to OUT.toml)")
     p.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic",
                    help="the gap model's fluid.gap_closure (brinkman: written to OUT.toml)")
+    p.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip",
+                   help="the gap model's fluid.gap_edges (no_slip: written to OUT.toml)")
     p.add_argument("--duration", type=float, default=None, help="run duration [s] instead of the config's")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the run (default 1)")
@@ -104,10 +107,12 @@ def main(argv=None) -> int:
         edits += [(r'^model = "gap"$', 'model = "volume"'), (r'^spread = .*\n', ""),
                   (r'^mesh = "tet"$', 'mesh = "layered"\nlayers = 4'),
                   (r"^dem_steps_per_fluid_step = .*$", "dem_steps_per_fluid_step = 25")]
-    if args.gap_closure != "parabolic":
+    extra = ([f'gap_closure = "{args.gap_closure}"'] if args.gap_closure != "parabolic" else []) + (
+        [f'gap_edges = "{args.gap_edges}"'] if args.gap_edges != "free_slip" else [])
+    if extra:
         if args.model != "gap":
-            raise SystemExit("--gap-closure is for the gap model")
-        edits.append((r'^model = "gap"$', f'model = "gap"\ngap_closure = "{args.gap_closure}"'))
+            raise SystemExit("--gap-closure and --gap-edges are for the gap model")
+        edits.append((r'^model = "gap"$', "\n".join(['model = "gap"'] + extra)))
     if args.duration is not None:
         edits.append((r'^duration = .*$', f'duration = "{args.duration!r} s"'))
     if edits:
