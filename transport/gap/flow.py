@@ -14,6 +14,9 @@ by ``α b`` with continuity (Gondret & Rabaud 1997, Phys. Fluids 9, 3267, for th
 the gap). Steady and without inertia it is the local cubic law (Reynolds
 equation) ``∇·(α T ∇p) = 0``, ``T = b³ / (12 μ)`` (Zimmerman & Bodvarsson 1996).
 ``p`` is the pressure less the hydrostatic part (gravity does not appear).
+Options: ``closure = "brinkman"`` replaces the parabola's friction and profile by those of a Brinkman
+slot with the grains' drag per unit volume (friction ``(12 μ / b²) φ(λ)``, :mod:`transport.gap.laws`);
+``edges = "no_slip"`` adds the in-plane viscous stress ``μ ∇²ū`` with no-slip wall edges.
 
 Discretisation (:mod:`transport.gap.mesh` builds the graph): the unknowns are
 the normal velocity ``u_k`` of every link (a C-grid, as in the semi-implicit
