@@ -201,7 +201,12 @@ class FluidConfig:
     Saffman–Mei and Magnus lift and the rotational drag torque on the grains (default false: drag and
     buoyancy only); ``spread``: how the gap model hands grains to its cells, ``"cell"`` (each into its own
     mid-surface cell, default) or ``"gaussian"`` (the 3-D model's kernel, 1.5 grain diameters wide, for
-    spreading and gathering alike; the volume model always uses it)."""
+    spreading and gathering alike; the volume model always uses it); ``gap_closure``: the gap model's
+    profile across the gap, ``"parabolic"`` (the clean-gap parabola and cubic-law friction, default) or
+    ``"brinkman"`` (the Brinkman slot of the grains' drag per unit volume: friction ``(12 μ/b²) φ(λ)``
+    and the Brinkman profile, docs/gap_model.md); ``gap_edges``: ``"free_slip"`` (no in-plane viscous
+    stress, default) or ``"no_slip"`` (the in-plane viscous stress ``μ ∇²ū`` with no-slip wall edges: the
+    floor and ceiling of a slot)."""
 
     viscosity: float
     density: float
@@ -210,6 +215,8 @@ class FluidConfig:
     model: str = "gap"
     lift: bool = False
     spread: str = "cell"
+    gap_closure: str = "parabolic"
+    gap_edges: str = "free_slip"
 
 
 @dataclass(frozen=True)
@@ -392,7 +399,8 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 
 def _fluid_section(t: _Table) -> FluidConfig:
-    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread")
+    t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure",
+                 "gap_edges")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -405,8 +413,16 @@ def _fluid_section(t: _Table) -> FluidConfig:
     if spread != "cell" and model != "gap":
         raise ValueError(f"{t.key('spread')} = {spread!r} is for model = 'gap' (the volume model always spreads "
                          "with its Gaussian kernel)")
+    closure = t.choice("gap_closure", ("parabolic", "brinkman"), "parabolic")
+    if closure != "parabolic" and model != "gap":
+        raise ValueError(f"{t.key('gap_closure')} = {closure!r} is for model = 'gap' (the volume model resolves "
+                         "the flow across the gap)")
+    edges = t.choice("gap_edges", ("free_slip", "no_slip"), "free_slip")
+    if edges != "free_slip" and model != "gap":
+        raise ValueError(f"{t.key('gap_edges')} = {edges!r} is for model = 'gap' (the volume model has no-slip "
+                         "walls)")
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):
