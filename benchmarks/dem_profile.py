@@ -39,13 +39,14 @@ def main(path):
     f, t = d.force.copy(), d.torque.copy()  # (the pair pass writes its sums there, the gather adds to them)
     rows = {
         "pair forces": (lambda: K.pair_forces(d.pos, d.vel, d.omega, d.radius, d.mass, d.start, d.nbr, d.rpos, d.hist,
-                                              d.touch, none, none, f, t, d.jrow, d.jtouch, d._slot, d._scratch,
-                                              d._pair_work, nt, y, g, b, mu, mr, roll, kc, d.period, d.dt), 50),
+                                              d.touch, d._ilist, d._icount, d._iblock, none, none, f, t, d.jrow,
+                                              d.jtouch, d._slot, d._scratch, d._pair_work, nt, y, g, b, mu, mr, roll,
+                                              kc, d.period, d.dt), 50),
         "gather + walls + kick (dt = 0: state unchanged)": (
             lambda: K.gather_and_kick(d.pos, d.vel, d.omega, d.radius, d.mass, d.inertia, d.body, d.rstart, d.jrow,
                                       d.jtouch, d.wall_p, d.wall_n, d.wall_v, d.wnear, d.wstart, d.whist, d.wtouch, f,
                                       t, d.gravity, d._scratch, d._wslot, d._gather_work, nt, y, g, b, mu, mr, roll,
-                                      kc, -1, 0.0, 0.0, d.ref, d.skin), 50),
+                                      kc, -1, 0.0, 0.0, d.ref, d.skin, d.iref, d._inner_trigger), 50),
         "rebuild: cell sort": (lambda: L.cell_order(d.pos, lo, cell, dims), 10),
         "rebuild: half list": (lambda: L.build_half_list(d.pos, d.radius, d.skin, lo, cell, dims, cid, d.body,
                                                          d.period), 10),

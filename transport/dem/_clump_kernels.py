@@ -74,18 +74,21 @@ def free_rotation(q, L, moments, dt, rot):
 
 @njit(cache=True, parallel=True)
 def clump_step(pos, vel, omega, force, torque, bstart, bmember, boffset, bpos, bvel, bq, bL, bmass, bmoments,
-               bfext, gravity, period, dt, half, move, ref, skin):
+               bfext, gravity, period, dt, half, move, ref, skin, iref, iskin):
     """Sum the spheres' forces on each clump, kick it by ``half dt``, and (``move``) drift and rotate it by ``dt``;
     then set its spheres' positions (if moved), velocities and angular velocities.
 
     ``bmember[bstart[b]:bstart[b + 1]]`` are the storage indices of clump b's spheres,
     ``boffset`` their centres in the body frame [m]; ``bfext`` (n_clumps, 6) an external
     force and torque on each clump [N, N m] (fluid forces act at the clump's centre).
-    Returns the number of spheres that moved more than skin/2 since ``ref``.
+    Returns the numbers of spheres that moved more than skin/2 since ``ref`` and more than iskin/2
+    since ``iref``.
     """
     nb = bpos.shape[0]
     lim = 0.25 * skin * skin
+    ilim = 0.25 * iskin * iskin
     far = 0
+    near = 0
     lx, ly, lz = period[0], period[1], period[2]
     for b in prange(nb):
         m = bmass[b]
@@ -134,15 +137,20 @@ def clump_step(pos, vel, omega, force, torque, bstart, bmember, boffset, bpos, b
                 pos[s, 1] += min_image(bpos[b, 1] + ay - pos[s, 1], ly)
                 pos[s, 2] += min_image(bpos[b, 2] + az - pos[s, 2], lz)
                 d2 = 0.0
+                e2 = 0.0
                 for c in range(3):
                     dd = pos[s, c] - ref[s, c]
                     d2 += dd * dd
+                    de = pos[s, c] - iref[s, c]
+                    e2 += de * de
                 if d2 > lim:
                     far += 1
+                if e2 > ilim:
+                    near += 1
             vel[s, 0] = bvel[b, 0] + wy * az - wz * ay
             vel[s, 1] = bvel[b, 1] + wz * ax - wx * az
             vel[s, 2] = bvel[b, 2] + wx * ay - wy * ax
             omega[s, 0] = wx
             omega[s, 1] = wy
             omega[s, 2] = wz
-    return far
+    return far, near

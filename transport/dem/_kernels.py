@@ -297,9 +297,42 @@ of slot a (unsigned indices, as in ``pair_forces``).
 
 
 @njit(cache=True, parallel=True)
-def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fadd, tadd, force, torque, jrow,
-                jtouch, slot, scratch, block_touch, n_parts, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, period,
-                dt):
+def inner_pairs(pos, radius, start, nbr, touch, period, inner_skin, ilist, icount, iblock):
+    """The inner list: the listed pairs within ``r_i + r_j + inner_skin`` now, or with ``touch`` set.
+
+    Pair indices k into ``ilist`` (p,) int32, in list order, the pairs of the block of ``ROW_BLOCK``
+    rows from row ``i0`` taking ``ilist[start[i0]:start[i0] + iblock[b]]`` (``iblock`` (blocks,)
+    int64), row i ``icount[i]`` (n,) int32 of them. Until some grain has moved more than
+    ``inner_skin / 2`` (``drift``'s second reference), no pair left out can touch: ``pair_forces``
+    tests only these. Parallel over blocks, each writing only its own part."""
+    n = pos.shape[0]
+    lx, ly, lz = period[0], period[1], period[2]
+    n_blocks = (n + ROW_BLOCK - 1) // ROW_BLOCK
+    for b in prange(n_blocks):
+        i0 = b * ROW_BLOCK
+        i1 = min(n, i0 + ROW_BLOCK)
+        q = start[i0]
+        for i in range(i0, i1):
+            xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
+            c = 0
+            for k in range(start[i], start[i + 1]):
+                j = nbr[k]
+                dx = min_image(xi - pos[j, 0], lx)
+                dy = min_image(yi - pos[j, 1], ly)
+                dz = min_image(zi - pos[j, 2], lz)
+                cut = ri + radius[j] + inner_skin
+                if dx * dx + dy * dy + dz * dz < cut * cut or touch[k] != 0:
+                    ilist[q + c] = k
+                    c += 1
+            icount[i] = c
+            q += c
+        iblock[b] = q - start[i0]
+
+
+@njit(cache=True, parallel=True)
+def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, ilist, icount, iblock, fadd, tadd,
+                force, torque, jrow, jtouch, slot, scratch, block_touch, n_parts, y_star, g_star, beta, mu, mu_r,
+                roll_model, k_coh, period, dt):
     """Forces of every listed pair (``pair_contact``): summed into grain i's ``force``/``torque``,
     and written for grain j to the pair's row of ``jrow`` (laid out in the order the gather reads it).
 
@@ -331,12 +364,14 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
     nbr_u = nbr.view(np.uint32)
     rpos_u = rpos.view(np.uint32)
     slot_u = slot.view(np.uint32)
+    ilist_u = ilist.view(np.uint32)
+    icount_u = icount.view(np.uint32)
     n_blocks = (n + ROW_BLOCK - 1) // ROW_BLOCK
     # (no np.zeros, nor .sum(): each would be a parallel region more)
     touching = block_touch if block_touch.size == n_blocks else np.empty(n_blocks, np.int64)
     work = np.empty(n_blocks, np.int64)
     for b in range(n_blocks):
-        work[b] = start[min(n, b * ROW_BLOCK + ROW_BLOCK)] - start[b * ROW_BLOCK]
+        work[b] = iblock[b]
         if block_touch.size == n_blocks:
             work[b] += TOUCH_WORK * block_touch[b]
     parts = balanced_parts(work, n_parts)
@@ -347,12 +382,15 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
             # 1. which listed pairs touch: those are compacted into the block's part of slot
             s0 = start_u[i0]
             m = _U(0)
+            q = s0  # (the block's inner pairs are ilist[s0:s0 + iblock[b]], row after row)
             for i in range(i0, i1):
                 for c in range(3):
                     force[i, c] = fadd[i, c] if has_add else 0.0
                     torque[i, c] = tadd[i, c] if has_add else 0.0
                 xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
-                for k in range(start_u[i], start_u[i + _U(1)]):
+                q1 = q + icount_u[i]
+                for e in range(q, q1):
+                    k = ilist_u[e]
                     j = nbr_u[k]
                     dx = min_image(xi - pos[j, 0], lx)
                     dy = min_image(yi - pos[j, 1], ly)
@@ -370,6 +408,7 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, fa
                                 jrow[rpos_u[k], c] = 0.0
                         touch[k] = t
                         jtouch[rpos_u[k]] = t
+                q = q1
             touching[b] = m
             # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
             S = scratch[numba.get_thread_id()]
@@ -528,7 +567,7 @@ def _flush_walls(m, S, wslot, whist, force, torque, wall_n, servo, y_star, g_sta
 def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, jtouch,
                     wall_p, wall_n, wall_v, wnear, wstart, whist, wtouch, force, torque, gravity, scratch, wslot,
                     block_walls, n_parts, y_star, g_star, beta, mu, mu_r, roll_model, k_coh, servo, dt, half, ref,
-                    skin):
+                    skin, iref, iskin):
     """Add to ``force``/``torque`` (which ``pair_forces`` left holding each grain's pairs as i and
     its external and mesh-wall forces) the rows of its pairs as j, the planar walls and gravity,
     then ``v += half dt F/m``, ``w += half dt T/I``.
@@ -551,7 +590,8 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
     The blocks are cut into one run per thread of about equal work (``balanced_parts``: grains plus
     ``WALL_WORK`` per wall contact of the last pass, ``block_walls`` (blocks,) int64, which this
     pass overwrites; a wrong size: grains alone); ``n_parts`` as in ``pair_forces``.
-    Returns (wall contacts, grains that moved more than skin/2 since ``ref``, servo load [N]).
+    Returns (wall contacts, grains that moved more than skin/2 since ``ref``, grains that moved more
+    than iskin/2 since ``iref`` (the inner list's reference, ``inner_pairs``), servo load [N]).
     """
     n = pos.shape[0]
     n_walls = wall_p.shape[0]
@@ -567,7 +607,9 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
     parts = balanced_parts(work, n_parts)
     wall_touch = 0
     far = 0
+    moved = 0
     lim = 0.25 * skin * skin
+    ilim = 0.25 * iskin * iskin
     for p in prange(n_parts):
         for b in range(parts[p], parts[p + 1]):
             i0 = b * GATHER_BLOCK
@@ -657,32 +699,43 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
                 omega[i, 1] += c * torque[i, 1]
                 omega[i, 2] += c * torque[i, 2]
                 if half == 1.0:
-                    far += _drift_one(i, pos, vel, dt, ref, lim)
+                    f, e = _drift_one(i, pos, vel, dt, ref, lim, iref, ilim)
+                    far += f
+                    moved += e
     servo_load = 0.0
     for b in range(n_blocks):
         servo_load += loads[b]
-    return wall_touch, far, servo_load
+    return wall_touch, far, moved, servo_load
 
 
 @njit(cache=True, inline="always")
-def _drift_one(i, pos, vel, dt, ref, lim):
-    """``x_i += dt v_i``; 1 if grain i is now more than ``sqrt(lim)`` from ``ref_i``, else 0."""
+def _drift_one(i, pos, vel, dt, ref, lim, iref, ilim):
+    """``x_i += dt v_i``; (1 if grain i is now more than ``sqrt(lim)`` from ``ref_i``, else 0;
+    the same for ``ilim`` from ``iref_i``)."""
     d2 = 0.0
+    e2 = 0.0
     for c in range(3):
         pos[i, c] += dt * vel[i, c]
         dd = pos[i, c] - ref[i, c]
         d2 += dd * dd
-    return 1 if d2 > lim else 0
+        de = pos[i, c] - iref[i, c]
+        e2 += de * de
+    return (1 if d2 > lim else 0), (1 if e2 > ilim else 0)
 
 
 @njit(cache=True, parallel=True)
-def drift(pos, vel, body, dt, ref, skin):
-    """``x += dt v`` (free spheres); returns True when some particle moved more than skin/2 since ``ref``."""
+def drift(pos, vel, body, dt, ref, skin, iref, iskin):
+    """``x += dt v`` (free spheres); returns (some particle moved more than skin/2 since ``ref``,
+    some moved more than iskin/2 since ``iref``)."""
     n = pos.shape[0]
     lim = 0.25 * skin * skin
+    ilim = 0.25 * iskin * iskin
     far = 0
+    near = 0
     for i in prange(n):
         if body[i] >= 0:
             continue
-        far += _drift_one(i, pos, vel, dt, ref, lim)
-    return far > 0
+        f, e = _drift_one(i, pos, vel, dt, ref, lim, iref, ilim)
+        far += f
+        near += e
+    return far > 0, near > 0

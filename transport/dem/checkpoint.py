@@ -70,3 +70,4 @@ def restore_checkpoint(dem, path, material, *, mesh=None, periodic=None, servo=N
     if mesh is not None:
         dem._bin_mesh()
     dem._layout(*L.reverse_index(dem.start, dem.nbr))
+    dem._refresh_inner()  # (not saved: results do not depend on when it was listed, see DEM._refresh_inner)

@@ -8,6 +8,8 @@ Step order (velocity Verlet, as LIGGGHTS' ``fix nve/sphere`` and ``fix multisphe
     planar walls: x += dt v                 (moving and servo walls)
     if a grain moved > skin/2 (or a wall did): sort grains by cell, rebuild the half list,
                                   carry contact history through the old list, re-list near walls
+    else if a grain moved > inner skin/2: re-list the inner pairs (those of the half list within
+                                  r_i + r_j + inner skin, or touching), the only ones the pair pass tests
     mesh-wall forces -> per-grain rows       (parallel over grains, if there is a mesh)
     pair forces -> F, T of grain i (+ mesh + external); a row per pair for grain j
                                              (parallel over list rows, one writer per grain and per pair row)
@@ -82,6 +84,7 @@ class RunStats:
     steps: int = 0
     loop_seconds: float = 0.0
     rebuilds: int = 0
+    inner_refreshes: int = 0
     pair_contacts: int = 0
     wall_contacts: int = 0
     mesh_contacts: int = 0
@@ -128,6 +131,9 @@ class DEM:
     """
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
+    INNER_FRACTION = 0.25
+    """Inner skin of the pair pass's inner list (``_kernels.inner_pairs``) over the list's skin. Only
+    the time depends on it: a pair left out cannot touch before the next refresh."""
     MESH_SLOTS = 8  # mesh contacts one sphere may have at once (grows on overflow, up to MAX_MESH_SLOTS)
     MAX_MESH_SLOTS = 48
 
@@ -319,6 +325,7 @@ class DEM:
         # what is rebuilt below is freed before the new list exists (the old list's rows and
         # history stay until the history is carried)
         self.jrow = self.jtouch = self._slot = self.rstart = self.rpos = self.touch = self.ref = None
+        self._ilist = None
         old_index = None
         if old is not None and old[2].size:  # storage row of each grain id in the old list
             old_index = np.full(max(self.next_pid, 1), -1, np.int64)
@@ -347,6 +354,7 @@ class DEM:
         self._layout(rstart, rpos)
         self.ref = self.pos.copy()
         self.wall_ref = self.wall_p.copy()
+        self._refresh_inner()
         if self.mesh is not None:
             lo_m, cell_m, dims_m = self._mesh_grid
             m = self.mesh
@@ -376,6 +384,9 @@ class DEM:
         self.jtouch = np.zeros(self.nbr.size, np.uint8)  # touch in the order of the rows
         self.jtouch[rpos] = self.touch
         self._slot = np.empty((2, self.nbr.size), np.int32)  # pair-pass scratch: touching pairs, compacted
+        self._ilist = np.empty(self.nbr.size, np.int32)  # the inner list (filled by _refresh_inner)
+        self._icount = np.empty(self.n, np.int32)
+        self._iblock = np.empty((self.n + K.ROW_BLOCK - 1) // K.ROW_BLOCK, np.int64)
         # the passes' work per block in the last step (they share their blocks among the threads by it);
         # kept through a rebuild: the bed changes little from one list to the next
         for name, rows in (("_pair_work", K.ROW_BLOCK), ("_gather_work", K.GATHER_BLOCK)):
@@ -392,10 +403,34 @@ class DEM:
         if self.mesh is not None:  # external plus mesh-wall forces, written by each force pass
             self.fadd, self.tadd = np.zeros((self.n, 3)), np.zeros((self.n, 3))
 
+    def _refresh_inner(self) -> None:
+        """List the inner pairs at the current positions (after a rebuild, a restore, or a drift of a
+        grain beyond ``_inner_trigger / 2`` since the last refresh).
+
+        Why results do not depend on when this runs: a pair outside the inner list was apart by at
+        least the inner skin here and does not touch (``touch`` 0: touching pairs are always kept);
+        until the next refresh each grain moves at most half the inner skin, so the pair stays
+        apart, and the pair pass would have left it as it is. So the forces, ``touch`` and the
+        histories are those of a pass over all listed pairs, in the same order."""
+        if getattr(self, "iref", None) is not None and self.iref.shape == self.pos.shape:
+            self.iref[...] = self.pos
+        else:
+            self.iref = self.pos.copy()
+        K.inner_pairs(self.pos, self.radius, self.start, self.nbr, self.touch, self.period,
+                      self.INNER_FRACTION * self.skin, self._ilist, self._icount, self._iblock)
+
+    @property
+    def _inner_trigger(self) -> float:
+        """Twice the drift that triggers a refresh of the inner list [m]: the inner skin less 1e-6
+        of it (a margin far above the rounding of positions, so that the argument of
+        ``_refresh_inner`` holds in floating point)."""
+        return self.INNER_FRACTION * self.skin * (1.0 - 1e-6)
+
     # -------------------------------------------------------------- forces
 
-    def _forces(self, half: float = 0.0) -> tuple[int, int, int, bool]:
-        """Forces at the current positions, then the kick by ``half`` (and the drift when ``half == 1``)."""
+    def _forces(self, half: float = 0.0) -> tuple[int, int, int, bool, bool]:
+        """Forces at the current positions, then the kick by ``half`` (and the drift when ``half == 1``).
+        Returns (pair, wall, mesh contacts, the list must be rebuilt, the inner list refreshed)."""
         y_star, g_star, beta, mu, mu_r, roll, k_coh = self._law
         fext = _NONE3 if self._fext is None else self._fext
         text = _NONE3 if self._text is None else self._text
@@ -419,24 +454,27 @@ class DEM:
         # pairs as i, plus fadd/tadd, into force/torque; pairs as j into jrow (each thread a run of blocks)
         parts = numba.get_num_threads()
         pc = K.pair_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.start, self.nbr, self.rpos,
-                           self.hist, self.touch, fadd, tadd, self.force, self.torque, self.jrow, self.jtouch,
+                           self.hist, self.touch, self._ilist, self._icount, self._iblock, fadd, tadd, self.force,
+                           self.torque, self.jrow, self.jtouch,
                            self._slot, self._scratch, self._pair_work, parts, y_star, g_star, beta, mu, mu_r, roll,
                            k_coh, self.period, self.dt)
         servo = -1 if self.servo is None else self.servo.wall
-        wc, far, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
+        wc, far, near, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
                                           self.body, self.rstart, self.jrow, self.jtouch, self.wall_p, self.wall_n,
                                           self.wall_v, self.wnear, self.wstart, self.whist, self.wtouch, self.force,
                                           self.torque, self.gravity, self._scratch, self._wslot, self._gather_work,
                                           parts, y_star, g_star, beta, mu, mu_r, roll, k_coh, servo, self.dt, half,
-                                          self.ref, self.skin)
+                                          self.ref, self.skin, self.iref, self._inner_trigger)
         if len(self.bmass):
-            far += self._clump_step(half, half == 1.0)
+            f, e = self._clump_step(half, half == 1.0)
+            far += f
+            near += e
         if self.servo is not None:
             self.servo_load = float(load)
             self.wall_v[servo] = self.servo.speed(load) * self.wall_n[servo]
         if half == 1.0:
             far += self._drift_walls()
-        return int(pc), int(wc), int(mc), far > 0
+        return int(pc), int(wc), int(mc), far > 0, near > 0
 
     def _grow_mesh_slots(self, over: int) -> None:
         """Double the mesh-contact slots per grain (a grain in a finely meshed pit touches many faces)."""
@@ -456,10 +494,11 @@ class DEM:
         self._mnorm_new = np.zeros_like(self.mnorm)
         self._mgap = np.zeros(self.mkey.shape)
 
-    def _clump_step(self, half: float, move: bool) -> int:
+    def _clump_step(self, half: float, move: bool) -> tuple[int, int]:
         return CK.clump_step(self.pos, self.vel, self.omega, self.force, self.torque, self.bstart, self.bmember,
                              self.boffset, self.bpos, self.bvel, self.bq, self.bL, self.bmass, self.bmoments,
-                             self.bfext, self.gravity, self.period, self.dt, half, move, self.ref, self.skin)
+                             self.bfext, self.gravity, self.period, self.dt, half, move, self.ref, self.skin,
+                             self.iref, self._inner_trigger)
 
     def _drift_walls(self) -> int:
         """Move the planar walls by ``dt v``; 1 if one moved more than skin/2 since the last rebuild."""
@@ -521,18 +560,24 @@ class DEM:
             elif now is not None and now.any():
                 total += now
         K.kick(self.vel, self.omega, self.force, self.torque, self.mass, self.inertia, self.body, self.dt, 0.5)
-        far = K.drift(self.pos, self.vel, self.body, self.dt, self.ref, self.skin)
+        far, near = K.drift(self.pos, self.vel, self.body, self.dt, self.ref, self.skin, self.iref,
+                            self._inner_trigger)
         if len(self.bmass):
-            far = self._clump_step(0.5, True) > 0 or far
+            f, e = self._clump_step(0.5, True)
+            far = f > 0 or far
+            near = e > 0 or near
         far = self._drift_walls() > 0 or far
         pc = wc = mc = 0
         for step in range(int(n_steps)):
             if far:
-                self._rebuild()
+                self._rebuild()  # (the inner list with it)
                 stats.rebuilds += 1
+            elif near:
+                self._refresh_inner()
+                stats.inner_refreshes += 1
             last = step == n_steps - 1
             # not last: the kick is fused with the next step's half kick and its drift
-            pc, wc, mc, far = self._forces(0.5 if last else 1.0)
+            pc, wc, mc, far, near = self._forces(0.5 if last else 1.0)
             if progress is not None and (step + 1) % 1000 == 0:
                 progress(step + 1)
             if (step + 1) % check_every == 0 and not last:

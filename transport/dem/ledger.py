@@ -107,7 +107,7 @@ def append_rows(dem, spheres: dict | None, bodies) -> None:
     if bodies is not None:  # spheres of new clumps follow their clump from the start
         CK.clump_step(dem.pos, dem.vel, dem.omega, dem.force, dem.torque, dem.bstart, dem.bmember, dem.boffset,
                       dem.bpos, dem.bvel, dem.bq, dem.bL, dem.bmass, dem.bmoments, dem.bfext, dem.gravity,
-                      dem.period, dem.dt, 0.0, False, dem.pos, dem.skin)
+                      dem.period, dem.dt, 0.0, False, dem.pos, dem.skin, dem.pos, dem.skin)
 
 
 def insert_spheres(dem, position, velocity, omega, radius) -> None:
