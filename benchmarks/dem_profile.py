@@ -39,7 +39,8 @@ def main(path):
     f, t = d.force.copy(), d.torque.copy()  # (the pair pass writes its sums there, the gather adds to them)
     rows = {
         "pair forces": (lambda: K.pair_forces(d.pos, d.vel, d.omega, d.radius, d.mass, d.start, d.nbr, d.rpos, d.hist,
-                                              d.touch, d._ilist, d._icount, d._iblock, none, none, f, t, d.jrow,
+                                              d.touch, d._ilist, d._icount, d._iblock, False,
+                                              d.INNER_FRACTION * d.skin, none, none, f, t, d.jrow,
                                               d.jtouch, d._slot, d._scratch, d._pair_work, nt, y, g, b, mu, mr, roll,
                                               kc, d.period, d.dt), 50),
         "gather + walls + kick (dt = 0: state unchanged)": (

@@ -46,7 +46,8 @@ def main(threads: int = 1):
 
     f, t = d.force.copy(), d.torque.copy()  # (the pair pass writes its sums there)
     pair = lambda: K.pair_forces(d.pos, d.vel, d.omega, d.radius, d.mass, d.start, d.nbr, d.rpos, d.hist,  # noqa: E731
-                                 d.touch, d._ilist, d._icount, d._iblock, d.fadd, d.tadd, f, t, d.jrow, d.jtouch, d._slot,
+                                 d.touch, d._ilist, d._icount, d._iblock, False,
+                                 d.INNER_FRACTION * d.skin, d.fadd, d.tadd, f, t, d.jrow, d.jtouch, d._slot,
                                  d._scratch, d._pair_work,
                                  numba.get_num_threads(), y, g, b, mu, mr, roll, kc, d.period, d.dt)
     whole = median_us(lambda: d._forces(0.0), 200)

@@ -111,3 +111,46 @@ def test_cell_list_with_clumps_and_periodic_axes_equals_brute_force(periodic):
                 brute.add((i, j))
     assert fast == brute
     assert len(brute) > 100
+
+
+class _AllPairsDEM(DEM):
+    """The pair pass tests every listed pair: an inner skin 10 times the list's (inner list = half list)."""
+
+    INNER_FRACTION = 10.0
+
+
+def _closing_pair(cls):
+    """Two spheres 0.18 mm apart (within the 0.3 mm skin: listed; beyond the 0.075 mm inner skin: not in
+    the inner list) closing head-on at 1 m/s: each moves 0.09 mm to contact, under skin/2, so no rebuild
+    comes between; the inner list must be refreshed (each sphere passes inner skin/2) to find them."""
+    m = Material(2650, 1e7, 0.2, 0.7, friction=0.5, rolling_friction=0.01, rolling_model="epsd2")
+    r = 3e-4
+    pos = np.array([[1e-3, 1e-3, 1e-3], [1e-3 + 2 * r + 1.8e-4, 1e-3 + 1e-5, 1e-3]])  # (off-centre: shear)
+    vel = np.array([[0.5, 0.0, 0.0], [-0.5, 0.0, 0.0]])
+    return cls(pos, vel, np.zeros((2, 3)), np.full(2, r), m, None, 5e-6, skin=3e-4, gravity=(0, 0, 0))
+
+
+def test_inner_list_finds_a_pair_that_closes_between_rebuilds():
+    a, b = _closing_pair(DEM), _closing_pair(_AllPairsDEM)
+    assert a._iblock.sum() == 0 and b._iblock.sum() == 1  # apart by more than the inner skin at the start
+    sa, sb = a.run(150), b.run(150)
+    assert sa.rebuilds == sb.rebuilds == 0 and sa.inner_refreshes >= 2
+    # they met and bounced (without the refresh they would have passed through each other)
+    assert a.vel[0, 0] < 0 < a.vel[1, 0] and np.abs(a.hist).sum() == 0
+    # and the same bits as the pass over all listed pairs
+    for name in ("pos", "vel", "omega", "force", "torque"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+
+
+def test_resume_across_an_inner_refresh_is_bit_identical(tmp_path):
+    # checkpoint between two listings of the inner list, in contact: the resumed run lists it anew at
+    # other positions than the continued one, and must give the same bits
+    a = _closing_pair(DEM)
+    a.run(40)  # in contact (from step ~36)
+    assert a.touch.sum() == 1
+    a.save_checkpoint(tmp_path / "ck.npz")
+    c = DEM.load_checkpoint(tmp_path / "ck.npz", a.material)
+    sa, sc = a.run(110), c.run(110)
+    assert sa.inner_refreshes >= 1 and sc.inner_refreshes >= 1
+    for name in ("pos", "vel", "omega", "force", "torque", "hist", "touch"):
+        assert np.array_equal(getattr(a, name), getattr(c, name)), name

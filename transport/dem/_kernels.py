@@ -296,43 +296,24 @@ of slot a (unsigned indices, as in ``pair_forces``).
     torque[i_run, 0], torque[i_run, 1], torque[i_run, 2] = tx_i, ty_i, tz_i
 
 
-@njit(cache=True, parallel=True)
-def inner_pairs(pos, radius, start, nbr, touch, period, inner_skin, ilist, icount, iblock):
-    """The inner list: the listed pairs within ``r_i + r_j + inner_skin`` now, or with ``touch`` set.
-
-    Pair indices k into ``ilist`` (p,) int32, in list order, the pairs of the block of ``ROW_BLOCK``
-    rows from row ``i0`` taking ``ilist[start[i0]:start[i0] + iblock[b]]`` (``iblock`` (blocks,)
-    int64), row i ``icount[i]`` (n,) int32 of them. Until some grain has moved more than
-    ``inner_skin / 2`` (``drift``'s second reference), no pair left out can touch: ``pair_forces``
-    tests only these. Parallel over blocks, each writing only its own part."""
-    n = pos.shape[0]
-    lx, ly, lz = period[0], period[1], period[2]
-    n_blocks = (n + ROW_BLOCK - 1) // ROW_BLOCK
-    for b in prange(n_blocks):
-        i0 = b * ROW_BLOCK
-        i1 = min(n, i0 + ROW_BLOCK)
-        q = start[i0]
-        for i in range(i0, i1):
-            xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
-            c = 0
-            for k in range(start[i], start[i + 1]):
-                j = nbr[k]
-                dx = min_image(xi - pos[j, 0], lx)
-                dy = min_image(yi - pos[j, 1], ly)
-                dz = min_image(zi - pos[j, 2], lz)
-                cut = ri + radius[j] + inner_skin
-                if dx * dx + dy * dy + dz * dz < cut * cut or touch[k] != 0:
-                    ilist[q + c] = k
-                    c += 1
-            icount[i] = c
-            q += c
-        iblock[b] = q - start[i0]
+@njit(cache=True, inline="always")
+def _set_touch(k, t, touch, hist, jrow, jtouch, rpos):
+    """Pair k touches (``t`` 1) or not (0) in this pass: where that changed, ``touch[k]`` and
+    ``jtouch[rpos[k]]`` follow, and a pair that separated forgets its history and clears j's row."""
+    if touch[k] != t:  # (rare: a pair keeps its state over most steps)
+        if t == _U(0):  # separated this step: forget the history and clear j's row (once)
+            for c in range(hist.shape[1]):
+                hist[k, c] = 0.0
+            for c in range(6):
+                jrow[rpos[k], c] = 0.0
+        touch[k] = t
+        jtouch[rpos[k]] = t
 
 
 @njit(cache=True, parallel=True)
-def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, ilist, icount, iblock, fadd, tadd,
-                force, torque, jrow, jtouch, slot, scratch, block_touch, n_parts, y_star, g_star, beta, mu, mu_r,
-                roll_model, k_coh, period, dt):
+def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, ilist, icount, iblock, relist, inner_skin,
+                fadd, tadd, force, torque, jrow, jtouch, slot, scratch, block_touch, n_parts, y_star, g_star, beta, mu,
+                mu_r, roll_model, k_coh, period, dt):
     """Forces of every listed pair (``pair_contact``): summed into grain i's ``force``/``torque``,
     and written for grain j to the pair's row of ``jrow`` (laid out in the order the gather reads it).
 
@@ -345,6 +326,15 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, il
     the order of the rows (``jtouch[rpos[k]] = touch[k]``; the gather skips the grains none of whose
     rows touch). A parallel iteration takes
     ``ROW_BLOCK`` rows; their touching pairs are evaluated ``LAW_BLOCK`` at a time.
+
+    The inner list (a two-level Verlet list): with ``relist`` the pass tests every listed pair and
+    keeps, in list order, those within ``r_i + r_j + inner_skin`` [m] (so every touching one) as the
+    inner list: pair indices in ``ilist`` (p,) int32, those of the block of rows from ``i0`` at
+    ``ilist[start[i0]:start[i0] + iblock[b]]`` (``iblock`` (blocks,) int64), ``icount[i]`` (n,) int32
+    of them in row i. Without ``relist`` it tests only those. Same bits as testing all: a pair left
+    out was at least ``inner_skin`` apart and has ``touch`` 0 after the relisting pass; while no
+    grain has moved more than ``inner_skin / 2`` from where it was then (the caller relists before
+    that: ``drift``), it cannot touch, so this pass would neither add its force nor change its state.
     Scratch (nothing is allocated inside the parallel loop: page faults there serialise the
     threads): ``slot`` (2, n_pairs) int32, ``scratch`` (threads, ``pair_scratch_size()``) float64,
     one row per thread (``numba.get_thread_id()``; what a row holds never outlives an iteration).
@@ -371,7 +361,7 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, il
     touching = block_touch if block_touch.size == n_blocks else np.empty(n_blocks, np.int64)
     work = np.empty(n_blocks, np.int64)
     for b in range(n_blocks):
-        work[b] = iblock[b]
+        work[b] = start[min(n, b * ROW_BLOCK + ROW_BLOCK)] - start[b * ROW_BLOCK] if relist else iblock[b]
         if block_touch.size == n_blocks:
             work[b] += TOUCH_WORK * block_touch[b]
     parts = balanced_parts(work, n_parts)
@@ -388,27 +378,42 @@ def pair_forces(pos, vel, omega, radius, mass, start, nbr, rpos, hist, touch, il
                     force[i, c] = fadd[i, c] if has_add else 0.0
                     torque[i, c] = tadd[i, c] if has_add else 0.0
                 xi, yi, zi, ri = pos[i, 0], pos[i, 1], pos[i, 2], radius[i]
-                q1 = q + icount_u[i]
-                for e in range(q, q1):
-                    k = ilist_u[e]
-                    j = nbr_u[k]
-                    dx = min_image(xi - pos[j, 0], lx)
-                    dy = min_image(yi - pos[j, 1], ly)
-                    dz = min_image(zi - pos[j, 2], lz)
-                    rsum = ri + radius[j]
-                    t = _U(1) if dx * dx + dy * dy + dz * dz < rsum * rsum else _U(0)
-                    slot_u[0, s0 + m] = i
-                    slot_u[1, s0 + m] = k
-                    m += t  # (no branch on t: which neighbours touch is unpredictable in a dense bed)
-                    if touch[k] != t:  # (rare: a pair keeps its state over most steps)
-                        if t == _U(0):  # separated this step: forget the history and clear j's row (once)
-                            for c in range(hist.shape[1]):
-                                hist[k, c] = 0.0
-                            for c in range(6):
-                                jrow[rpos_u[k], c] = 0.0
-                        touch[k] = t
-                        jtouch[rpos_u[k]] = t
-                q = q1
+                if relist:  # every listed pair of the row; the near ones listed again
+                    c_in = _U(0)
+                    for k in range(start_u[i], start_u[i + _U(1)]):
+                        j = nbr_u[k]
+                        dx = min_image(xi - pos[j, 0], lx)
+                        dy = min_image(yi - pos[j, 1], ly)
+                        dz = min_image(zi - pos[j, 2], lz)
+                        d2 = dx * dx + dy * dy + dz * dz
+                        rsum = ri + radius[j]
+                        cut = rsum + inner_skin
+                        t = _U(1) if d2 < rsum * rsum else _U(0)
+                        ilist_u[q + c_in] = k
+                        c_in += _U(1) if d2 < cut * cut else _U(0)
+                        slot_u[0, s0 + m] = i
+                        slot_u[1, s0 + m] = k
+                        m += t
+                        _set_touch(k, t, touch, hist, jrow, jtouch, rpos_u)
+                    icount_u[i] = c_in
+                    q += c_in
+                else:  # the inner pairs of the row
+                    q1 = q + icount_u[i]
+                    for e in range(q, q1):
+                        k = ilist_u[e]
+                        j = nbr_u[k]
+                        dx = min_image(xi - pos[j, 0], lx)
+                        dy = min_image(yi - pos[j, 1], ly)
+                        dz = min_image(zi - pos[j, 2], lz)
+                        rsum = ri + radius[j]
+                        t = _U(1) if dx * dx + dy * dy + dz * dz < rsum * rsum else _U(0)
+                        slot_u[0, s0 + m] = i
+                        slot_u[1, s0 + m] = k
+                        m += t  # (no branch on t: which neighbours touch is unpredictable in a dense bed)
+                        _set_touch(k, t, touch, hist, jrow, jtouch, rpos_u)
+                    q = q1
+            if relist:
+                iblock[b] = np.int64(q - s0)
             touching[b] = m
             # 2. the touching pairs, LAW_BLOCK at a time: staged, evaluated, handed out
             S = scratch[numba.get_thread_id()]

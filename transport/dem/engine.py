@@ -404,20 +404,20 @@ class DEM:
             self.fadd, self.tadd = np.zeros((self.n, 3)), np.zeros((self.n, 3))
 
     def _refresh_inner(self) -> None:
-        """List the inner pairs at the current positions (after a rebuild, a restore, or a drift of a
-        grain beyond ``_inner_trigger / 2`` since the last refresh).
+        """Have the next pair pass list the inner pairs again (``_kernels.pair_forces``): after a
+        rebuild, a restore, or a drift of some grain beyond half the inner skin since the last
+        listing (``_inner_trigger``).
 
-        Why results do not depend on when this runs: a pair outside the inner list was apart by at
-        least the inner skin here and does not touch (``touch`` 0: touching pairs are always kept);
-        until the next refresh each grain moves at most half the inner skin, so the pair stays
-        apart, and the pair pass would have left it as it is. So the forces, ``touch`` and the
+        Why results do not depend on when this runs: a pair outside the inner list was at least the
+        inner skin apart when listed and does not touch (``touch`` 0) after that pass; until the
+        next listing each grain moves at most half the inner skin, so the pair stays apart, and a
+        pass over all listed pairs would have left it as it is. So the forces, ``touch`` and the
         histories are those of a pass over all listed pairs, in the same order."""
-        if getattr(self, "iref", None) is not None and self.iref.shape == self.pos.shape:
-            self.iref[...] = self.pos
+        self._relist = True
+        if getattr(self, "iref", None) is None or self.iref.shape != self.pos.shape:
+            self.iref = self.pos.copy()  # (positions at the listing: the drift measures from them)
         else:
-            self.iref = self.pos.copy()
-        K.inner_pairs(self.pos, self.radius, self.start, self.nbr, self.touch, self.period,
-                      self.INNER_FRACTION * self.skin, self._ilist, self._icount, self._iblock)
+            self.iref[...] = self.pos
 
     @property
     def _inner_trigger(self) -> float:
@@ -454,10 +454,11 @@ class DEM:
         # pairs as i, plus fadd/tadd, into force/torque; pairs as j into jrow (each thread a run of blocks)
         parts = numba.get_num_threads()
         pc = K.pair_forces(self.pos, self.vel, self.omega, self.radius, self.mass, self.start, self.nbr, self.rpos,
-                           self.hist, self.touch, self._ilist, self._icount, self._iblock, fadd, tadd, self.force,
-                           self.torque, self.jrow, self.jtouch,
+                           self.hist, self.touch, self._ilist, self._icount, self._iblock, self._relist,
+                           self.INNER_FRACTION * self.skin, fadd, tadd, self.force, self.torque, self.jrow, self.jtouch,
                            self._slot, self._scratch, self._pair_work, parts, y_star, g_star, beta, mu, mu_r, roll,
                            k_coh, self.period, self.dt)
+        self._relist = False
         servo = -1 if self.servo is None else self.servo.wall
         wc, far, near, load = K.gather_and_kick(self.pos, self.vel, self.omega, self.radius, self.mass, self.inertia,
                                           self.body, self.rstart, self.jrow, self.jtouch, self.wall_p, self.wall_n,
