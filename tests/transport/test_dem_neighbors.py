@@ -45,6 +45,26 @@ def test_cell_list_equals_brute_force(seed):
         assert np.all(np.diff(by_slot[rstart[j]:rstart[j + 1]]) > 0)
 
 
+def test_rows_longer_than_the_held_capacity_are_listed_in_full():
+    # a dense pack with a wide skin: many rows hold more than ROW_CAPACITY neighbours (scanned twice)
+    rng = np.random.default_rng(5)
+    n = 300
+    pos = rng.uniform(0, 3e-3, size=(n, 3))
+    radius = rng.uniform(1e-4, 3e-4, size=n)
+    skin = 8e-4
+    cell = 2 * radius.max() + skin
+    lo = pos.min(axis=0) - 1e-12
+    dims = np.maximum(1, np.ceil((pos.max(axis=0) + 1e-12 - lo) / cell).astype(np.int64))
+    order, cid = L.cell_order(pos, lo, cell, dims)
+    start, nbr, _, _ = L.build_half_list(pos[order], radius[order], skin, lo, cell, dims, cid,
+                                         np.full(n, -1, np.int64), np.zeros(3))
+    rows = np.diff(start)
+    assert (rows > L.ROW_CAPACITY).sum() > 10 and (rows <= L.ROW_CAPACITY).sum() > 10
+    fast = {tuple(sorted((int(order[i]), int(order[j])))) for i in range(n) for j in nbr[start[i]:start[i + 1]]}
+    assert fast == brute_force_pairs(pos, radius, skin)
+    assert all(np.all(np.diff(nbr[start[i]:start[i + 1]]) > 0) for i in range(n))  # increasing j per row
+
+
 def test_carry_history_flips_sign_with_the_pair():
     # old storage: grains (0, 1), pair row 0 -> 1 with history h (grain 0 relative to grain 1);
     # new storage: grains (1, 0): the same pair now sits in row 0 as (grain 1, grain 0): -h

@@ -15,6 +15,11 @@ from ._kernels import min_image
 MAX_INDEX = 2**31 - 1
 """Largest grain or pair index of the neighbour list (``nbr``, ``rpos`` are int32)."""
 
+ROW_CAPACITY = 24
+"""Neighbours of a row that ``build_half_list`` keeps from its one scan of the cells (a row of more,
+rare, is scanned again into its place). The settled slot-settle bed (equal spheres, skin half a
+diameter) lists 5.5 per row, 15 at most; 96 bytes per grain, only during a rebuild."""
+
 
 @njit(cache=True)
 def cell_order(pos, lo, cell, dims):
@@ -42,8 +47,9 @@ def _wrap_cell(x, n, periodic):
 
 
 @njit(cache=True, inline="always")
-def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, k0, body, period):
-    """Neighbours j > i of particle i within ``r_i + r_j + skin``; writes them from ``out[k0]`` if ``k0 >= 0``.
+def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, k0, cap, body, period):
+    """Neighbours j > i of particle i within ``r_i + r_j + skin``: returns how many, and writes the
+    first ``cap`` of them from ``out[k0]``.
 
     Spheres of the same clump (``body[i] == body[j] >= 0``) are not neighbours. Axes with
     ``period > 0`` wrap (minimum image; at least 3 cells on them, so no cell is seen twice).
@@ -77,7 +83,7 @@ def _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, out, 
                     ddz = min_image(pos[j, 2] - zi, lz)
                     cut = ri + radius[j] + skin
                     if ddx * ddx + ddy * ddy + ddz * ddz < cut * cut:
-                        if k0 >= 0:
+                        if k < cap:
                             out[k0 + k] = j
                         k += 1
     return k
@@ -91,8 +97,10 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted, body, period)
     and the reverse index ``rstart`` (n + 1) int64, ``rpos`` (p,) int32 (see
     :func:`reverse_index`; 32-bit grain and pair indices: 8 bytes less per listed pair). Pairs are
     kept when ``|x_i - x_j| < r_i + r_j + skin`` (minimum image on the axes where
-    ``period > 0``), except spheres of one clump. Counting and filling run in parallel
-    over particles, each writing only its own row.
+    ``period > 0``), except spheres of one clump. One scan of the cells per row (in parallel over
+    particles, each writing only its own row) counts the row and keeps its first ``ROW_CAPACITY``
+    neighbours; the rows are then copied into place (a longer row is scanned again there) and
+    sorted.
     """
     n = pos.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
@@ -102,10 +110,12 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted, body, period)
         cstart[cid_sorted[i] + 1] += 1
     for c in range(n_cells):
         cstart[c + 1] += cstart[c]
-    dummy = np.empty(0, np.int32)
+    cap = ROW_CAPACITY
+    held = np.empty(n * cap, np.int32)
     counts = np.empty(n, np.int64)
     for i in prange(n):
-        counts[i] = _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, dummy, -1, body, period)
+        counts[i] = _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, held, i * cap, cap, body,
+                                     period)
     start = np.zeros(n + 1, np.int64)
     for i in range(n):
         start[i + 1] = start[i] + counts[i]
@@ -113,7 +123,12 @@ def build_half_list(pos, radius, skin, lo, cell, dims, cid_sorted, body, period)
         raise ValueError("more than 2**31 - 1 grains or listed pairs: the list indexes them in int32")
     nbr = np.empty(start[n], np.int32)
     for i in prange(n):
-        _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, nbr, start[i], body, period)
+        if counts[i] <= cap:
+            for a in range(counts[i]):
+                nbr[start[i] + a] = held[i * cap + a]
+        else:
+            _scan_neighbours(i, pos, radius, skin, cstart, cid_sorted, nx, ny, nz, nbr, start[i], counts[i], body,
+                             period)
         # insertion sort of the short row, in place (no allocation per particle)
         for a in range(start[i] + 1, start[i + 1]):
             v = nbr[a]
