@@ -40,7 +40,11 @@ Rebuilt from these (not written to checkpoints): the reverse index ``rstart`` (n
 ``rpos`` (p,) int32 (the slot of pair k among the pairs of its second grain) and the force rows
 ``jrow`` (p, 6) float64 [N], [N m] (force and torque on the second grain, in that order; zero
 while a pair does not touch: every touching row is rewritten by the next pair pass), and ``jtouch``
-(p,) uint8, ``touch`` in the order of those rows.
+(p,) uint8, ``touch`` in the order of those rows. Nor is the inner list of the pair pass
+(``_ilist`` (p,) int32, ``_icount`` (n,) int32, ``_iblock`` (blocks,) int64: the listed pairs
+within ``r_i + r_j + inner skin``) with ``iref`` (n, 3) float64 [m], the positions it was listed
+at: it is listed again by the first pair pass after a restore (results do not depend on when it
+is listed; ``DEM._refresh_inner``).
 """
 
 from __future__ import annotations
