@@ -140,7 +140,7 @@ class _AllPairsDEM(DEM):
 
 
 def _closing_pair(cls):
-    """Two spheres 0.18 mm apart (within the 0.3 mm skin: listed; beyond the 0.075 mm inner skin: not in
+    """Two spheres 0.18 mm apart (within the 0.3 mm skin: listed; beyond the 0.0375 mm inner skin: not in
     the inner list) closing head-on at 1 m/s: each moves 0.09 mm to contact, under skin/2, so no rebuild
     comes between; the inner list must be refreshed (each sphere passes inner skin/2) to find them."""
     m = Material(2650, 1e7, 0.2, 0.7, friction=0.5, rolling_friction=0.01, rolling_model="epsd2")
