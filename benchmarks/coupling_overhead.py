@@ -1,12 +1,14 @@
 """Coupling overhead at 20k grains: the coupling and the fluid against the DEM sub-steps they serve.
 
     python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume] [--spread cell|gaussian]
+                                           [--sub-steps 10]
 
 The quick example's fracture (``examples/quick_90deg_jrc31.toml``, main 100 x 20 x 2 mm) with planar
 walls, so that ``n`` grains of 0.4 mm fit at random in the main fracture (random sequential addition,
 solid fraction about 0.24 of the box they are placed in); the volume model runs on the layered mesh
 (4 layers, 2 mm in-plane). After 5 warm-up fluid steps, times each part of ``Simulation.step`` over
-``--steps`` fluid steps (10 DEM sub-steps each), median per fluid step: ``couple()`` (grains located,
+``--steps`` fluid steps (``--sub-steps`` DEM steps each, default 10 as in the quick example; the 3-D runs
+of docs/gap_model.md take 25), median per fluid step: ``couple()`` (grains located,
 void fraction and momentum source to the fluid), the fluid step, ``apply_fluid_forces()`` (fluid forces
 to the grains) and ``dem.run`` (the sub-steps). Injection and outlet removal are left out (no inlet
 stream). Prints the coupling overhead = (couple + apply) / DEM and the fluid / DEM ratio. Measures,
@@ -32,8 +34,11 @@ from transport.runner import build_simulation
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "quick_90deg_jrc31.toml"
 
 
-def config(model: str, spread: str):
+def config(model: str, spread: str, sub_steps: int = 10):
     text = EXAMPLE.read_text()
+    text, n = re.subn(r"^dem_steps_per_fluid_step = \d+", f"dem_steps_per_fluid_step = {int(sub_steps)}", text,
+                      flags=re.M)
+    assert n == 1, "the example's dem_steps_per_fluid_step line has moved"
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r"^jrc = .*\n", "", text, flags=re.M)
     text = re.sub(r'^diameter = "0.6 mm"\n', 'diameter = "0.4 mm"\n', text, flags=re.M)
@@ -53,8 +58,9 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--model", choices=("gap", "volume"), default="gap")
     ap.add_argument("--spread", choices=("cell", "gaussian"), default="cell")
+    ap.add_argument("--sub-steps", type=int, default=10, help="DEM steps per fluid step (default 10)")
     args = ap.parse_args(argv)
-    cfg = config(args.model, args.spread)
+    cfg = config(args.model, args.spread, args.sub_steps)
     sim = build_simulation(cfg, _geometry(cfg))
     r = 0.2e-3
     rng = np.random.default_rng(0)

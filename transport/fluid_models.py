@@ -21,6 +21,9 @@ interface")::
                               S_exp - K_imp U of exchange.momentum_split (seed 004 eqs. 4–5)
     cell_exchange(x, u_p, r, ...)  (GapModel without a kernel only) -> the calls above fused for free
                               spheres: locate, void fraction, Di Felice drag, cell source (CellExchange)
+    kernel_exchange(x, u_p, r, ...), kernel_forces(ex, u_p, ...)  (VolumeModel only) -> the same fused for
+                              free spheres with the kernel: W, void fraction, Di Felice drag, K_imp and
+                              S_exp (KernelExchange); after the step the drag at W U and the buoyancy
     step(dt)               -> one fluid step
     flow_rates(), pressure_drop(), write_vtu(path), state(), restore(state)
 
@@ -42,13 +45,15 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
-from .coupling.exchange import KERNELS, kernel_balance, kernel_grid, kernel_locate, kernel_weights, momentum_split
+from .coupling import _kernel_exchange as _kx
+from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_csr, kernel_balance, kernel_candidates,
+                                kernel_grid, kernel_locate, kernel_weights, momentum_split)
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .coupling.centres import CentreGrid
 from .gap.laws import parabolic_velocity, parabolic_vorticity
 
-__all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange"]
+__all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange", "KernelExchange"]
 
 
 @dataclass(frozen=True)
@@ -85,6 +90,24 @@ class CellExchange:
     force: np.ndarray
     source: np.ndarray
     volume: np.ndarray
+
+
+@dataclass(frozen=True)
+class KernelExchange:
+    """What ``VolumeModel.kernel_exchange`` hands the run: ``loc`` the grains' KernelLocation; ``alpha`` (k,) the
+    cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s]; ``implicit`` (k,) [kg/(m³ s)] and
+    ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp`` (``exchange.momentum_split``); ``volume``
+    (n,) [m³], the grains'; ``rows`` the kernel matrix's CSR arrays ``(ptr, cols, w)``, for ``kernel_forces``;
+    ``candidates`` the grains' kernel candidate lists, for the next call (``exchange.KernelCandidates``)."""
+
+    loc: KernelLocation
+    alpha: np.ndarray
+    k: np.ndarray
+    implicit: np.ndarray
+    explicit: np.ndarray
+    volume: np.ndarray
+    rows: tuple
+    candidates: KernelCandidates
 
 
 class GapModel:
@@ -251,20 +274,30 @@ class GapModel:
         self.flow.drop_factorisation()
 
 
+KERNEL_SKIN = 0.25
+"""``VolumeModel``'s default skin of the kernel candidate lists, in kernel widths."""
+
+
 class VolumeModel:
     """The 3-D volume-averaged solver behind the run's fluid interface (see the module docstring)."""
 
     name = "volume"
     implicit_drag = True
 
-    def __init__(self, solver, *, kernel_width: float, kernel: str = "balanced"):
+    def __init__(self, solver, *, kernel_width: float, kernel: str = "balanced", skin: float | None = None):
         """``kernel_width`` [m]: the standard deviation sigma of the Gaussian that spreads each grain's volume
         and force over the cells near it and gathers the fluid at the grain (a few grain radii, so cells may
         be smaller than a grain); the kernel of ``transport.coupling.exchange``, as ``TwoWayCoupling``'s.
         ``kernel``: "balanced" (cell factors that keep a uniform suspension uniform at walls,
-        ``exchange.kernel_balance``) or "truncated" (the plain kernel cut at the boundary)."""
+        ``exchange.kernel_balance``) or "truncated" (the plain kernel cut at the boundary).
+        ``skin`` [m] > 0: how far a grain may move before :meth:`kernel_exchange` lists its candidate cells
+        afresh (``exchange.kernel_candidates``; default ``KERNEL_SKIN`` kernel widths). Time only, not numbers."""
         if not (np.isfinite(kernel_width) and kernel_width > 0):
             raise ValueError(f"kernel_width = {kernel_width!r} must be a finite number > 0 [m]")
+        skin = KERNEL_SKIN * kernel_width if skin is None else skin
+        if not (np.isfinite(skin) and skin > 0):
+            raise ValueError(f"skin = {skin!r} must be a finite number > 0 [m]")
+        self.skin = float(skin)
         if kernel not in KERNELS:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
         self.solver = solver
@@ -283,6 +316,72 @@ class VolumeModel:
         pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
         return KernelLocation(*kernel_locate(pos, self.cell_volume, self.kernel_width, self._grid,
                                              cell_factor=self._factor))
+
+    def kernel_exchange(self, pos, u_p, radius, *, rho_f: float, mu_f: float, floor: float,
+                        candidates: KernelCandidates | None = None) -> KernelExchange:
+        """Free spheres, fused: the kernel matrix, the void fraction, Di Felice's drag at the kernel means of the
+        void fraction and the velocity, and the fluid's implicit and explicit sources, in passes over arrays
+        (``transport.coupling._kernel_exchange``). The same numbers, to the bit, as ``locate``, ``spread``,
+        ``gather``, ``velocity_at``, ``coupling.drag.drag_coefficients`` and ``exchange.momentum_split`` in turn
+        (scipy's sparse products sum in the order these passes do).
+
+        Parameters
+        ----------
+        pos, u_p : (n, 3) float64 [m], [m/s], n >= 1; radius : (n,) float64 [m], > 0
+        rho_f : [kg/m³]; mu_f : [Pa s]; floor : (0, 1], the smallest cell void fraction
+        candidates : the last call's ``KernelExchange.candidates`` (or None): the kernel's candidate cells of
+            each grain slot, kept while the grain there stays within the model's ``skin`` of where they were
+            listed (``exchange.kernel_candidates``). Only a shortcut: the numbers do not depend on it.
+        """
+        if not (0 < floor <= 1):
+            raise ValueError(f"floor = {floor!r} must lie in (0, 1]")
+        if not (rho_f > 0 and mu_f > 0):
+            raise ValueError(f"rho_f = {rho_f!r} and mu_f = {mu_f!r} must be > 0")
+        x = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
+        n, kc = len(x), self.n_cells
+        if n == 0:
+            raise ValueError("kernel_exchange needs at least one grain")
+        if not np.all(np.isfinite(x)):
+            raise ValueError("pos contains NaN or infinite values")
+        u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
+        radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(n)
+        if not np.all(radius > 0):
+            raise ValueError("radius must be > 0 [m]")
+        cand = kernel_candidates(x, self.kernel_width, self._grid, self.skin, candidates)
+        own, ptr, cols, w = _kernel_csr(x, self._grid, self.cell_volume, self.kernel_width, self._factor, None, cand)
+        nnz = len(cols)
+        counts = np.empty((min(_kx.TRANSPOSE_BLOCKS, n), kc), np.int64)
+        tptr, tgrain, tw = np.empty(kc + 1, np.int64), np.empty(nnz, np.int64), np.empty(nnz)
+        alpha = np.empty(kc)
+        volume = 4.0 / 3.0 * np.pi * radius ** 3  # numpy's, as the general path's (numba's pow may differ by an ulp)
+        k, ku = np.empty(n), np.empty((n, 3))
+        implicit, explicit = np.empty(kc), np.empty((kc, 3))
+        u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
+        with _threads_for(n):
+            _kx.transpose_rows(ptr, cols, w, kc, counts, tptr, tgrain, tw)
+            _kx.kernel_void_fraction(tptr, tgrain, tw, volume, self.cell_volume, float(floor), alpha)
+            _kx.kernel_drag(ptr, cols, w, alpha, u, u_p, radius, float(rho_f), float(mu_f), k, ku)
+            _kx.kernel_source(tptr, tgrain, tw, k, ku, self.cell_volume, implicit, explicit)
+        loc = KernelLocation(own, sp.csr_matrix((w, cols, ptr), shape=(n, kc)))
+        return KernelExchange(loc, alpha, k, implicit, explicit, volume, (ptr, cols, w), cand)
+
+    def kernel_forces(self, ex: KernelExchange, u_p, *, rho_f: float, gravity):
+        """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force
+        on the grains with buoyancy ``-rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²]), as ``exchange, force``;
+        ``ex`` from :meth:`kernel_exchange`, ``u_p`` the velocities it was given."""
+        ptr, cols, w = ex.rows
+        n = len(ptr) - 1
+        u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
+        g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)
+        exchange, force = np.empty((n, 3)), np.empty((n, 3))
+        with _threads_for(n):
+            _kx.kernel_forces(ptr, cols, w, np.ascontiguousarray(self.solver.U, dtype=np.float64), u_p, ex.k,
+                              ex.volume, float(rho_f), g, exchange, force)
+        return exchange, force
+
+    def set_momentum_source(self, implicit, explicit) -> None:
+        """The fluid's particle source ``S_exp - K_imp U``: ``implicit`` (k,) [kg/(m³ s)], ``explicit`` (k, 3) [N/m³]."""
+        self.solver.set_momentum_source(explicit=explicit, implicit=implicit)
 
     def velocity_at(self, loc: KernelLocation) -> np.ndarray:
         """``W U``, (n, 3) [m/s]: the adjoint of the spread, of the solver's current velocity."""

@@ -149,6 +149,7 @@ class Simulation:
         self.lift = bool(lift)
         self._held = None  # what couple() hands apply_fluid_forces() within one step
         self._hint = None  # last step's cell of each grain (a hint for locate; any value is safe)
+        self._candidates = None  # the volume model's kernel candidate lists (a shortcut; any value is safe)
         self.lift_range = LiftRange(0, 0, 0, 0)  # lift evaluations outside their correlations' fitted ranges
         self.last_exchange = None  # (n, 3) [N], the fluid force on the grains besides buoyancy, last step
         self.pending = {"diameter": np.zeros(0), "shape": np.zeros(0, np.int64)}
@@ -167,9 +168,11 @@ class Simulation:
     def couple(self) -> None:
         """Grains -> fluid, before the fluid step: void fraction, momentum source (module docstring).
 
-        Free spheres without lift in the gap model's own cells take one fused path
-        (``GapModel.cell_exchange``: the same numbers as the general path, in three passes over arrays),
-        with last step's cells as the hint of where the grains are."""
+        Free spheres without lift take one fused path: in the gap model's own cells
+        ``GapModel.cell_exchange`` (three passes over arrays, with last step's cells as the hint of where the
+        grains are), in the volume model ``VolumeModel.kernel_exchange`` (the kernel rows, from candidate
+        lists kept across steps while the grains move less than a skin, and four passes);
+        both give the same numbers as the general path, to the bit."""
         d = self.dem
         if self._fused():
             n = d.n
@@ -177,6 +180,14 @@ class Simulation:
                 self.fluid.set_void_fraction(np.ones(self.fluid.n_cells))
                 self.fluid.set_particle_force(np.zeros((self.fluid.n_cells, 3)))
                 self._held = None
+                return
+            if self.fluid.implicit_drag:  # the volume model: K taken implicitly by the fluid
+                ex = self.fluid.kernel_exchange(d.pos, d.vel, d.radius, rho_f=self.rho_f, mu_f=self.mu_f,
+                                                floor=self.min_void_fraction, candidates=self._candidates)
+                self._candidates = ex.candidates
+                self.fluid.set_void_fraction(ex.alpha)
+                self.fluid.set_momentum_source(ex.implicit, ex.explicit)
+                self._held = {"kernel": ex, "u_p": d.vel.copy()}
                 return
             ex = self.fluid.cell_exchange(d.pos, d.vel, d.radius, rho_f=self.rho_f, mu_f=self.mu_f,
                                           floor=self.min_void_fraction, gravity=d.gravity, hint=self._hint)
@@ -220,9 +231,13 @@ class Simulation:
                       "volume": vol}
 
     def _fused(self) -> bool:
-        """The fused path applies: gap model in its own cells, free spheres only, no lift."""
-        return (not self.lift and len(self.dem.bmass) == 0 and getattr(self.fluid, "cell_exchange", None) is not None
-                and self.fluid.kernel_width is None)
+        """The fused path applies: free spheres only, no lift, and the gap model in its own cells or the volume
+        model."""
+        if self.lift or len(self.dem.bmass):
+            return False
+        if getattr(self.fluid, "kernel_exchange", None) is not None:
+            return True
+        return getattr(self.fluid, "cell_exchange", None) is not None and self.fluid.kernel_width is None
 
     def apply_fluid_forces(self) -> None:
         """Fluid -> grains, after the fluid step: drag (+ lifts) and buoyancy into the DEM's external forces,
@@ -235,6 +250,11 @@ class Simulation:
         if "force" in h:  # the fused path: free spheres, drag and buoyancy already summed
             d.fext[:] = h["force"]
             self.last_exchange = h["exchange"]
+            return
+        if "kernel" in h:  # the volume model's fused path: the drag at the velocity the fluid step ended with
+            exchange, force = self.fluid.kernel_forces(h["kernel"], h["u_p"], rho_f=self.rho_f, gravity=d.gravity)
+            d.fext[:] = force
+            self.last_exchange = exchange
             return
         exchange = h["exchange"]
         if exchange is None:  # implicit: the drag on the velocity the fluid step ended with

@@ -142,6 +142,39 @@ def test_kernel_rows_equal_the_brute_force(mesh, sigma):
     assert np.array_equal(W2.toarray(), W)
 
 
+@pytest.mark.parametrize("sigma", [1e-5, 4e-4, 1e-3])
+def test_kernel_candidate_lists_are_only_a_shortcut(mesh, sigma):
+    """Rows from candidate lists kept across calls (``exchange.kernel_candidates``) are those of the full bin
+    search, to the bit, whichever slots were listed afresh: none kept, all kept (grains moved less than the
+    skin), some moved beyond it, slots added and removed, grains that changed places."""
+    from transport.coupling.exchange import _kernel_csr, kernel_candidates, kernel_grid
+
+    rng = np.random.default_rng(11)
+    g = kernel_grid(mesh.cell_centre, sigma)
+    cw = rng.uniform(0.5, 1.5, mesh.n_cells)
+    skin = 0.3 * sigma
+    pos = rng.uniform(-1e-3, 7e-3, (600, 3))
+    steps = [pos,
+             pos + rng.uniform(-0.5, 0.5, pos.shape) * skin / np.sqrt(3),       # all within the skin: all kept
+             pos + rng.normal(0, 1, pos.shape) * skin,                           # some beyond it
+             np.concatenate([pos, rng.uniform(-1e-3, 7e-3, (50, 3))]),          # 50 new slots
+             pos[:400],                                                          # slots removed
+             pos[::-1].copy()]                                                   # grains in other slots
+    c = None
+    kept = []
+    for x in steps:
+        c = kernel_candidates(x, sigma, g, skin, c)
+        kept.append(len(x) - c.stale)
+        full = _kernel_csr(x, g, mesh.cell_volume, sigma, cw, None)
+        listed = _kernel_csr(x, g, mesh.cell_volume, sigma, cw, None, c)
+        for a, b in zip(full, listed):
+            assert np.array_equal(a, b)
+    assert kept[0] == 0 and kept[1] == len(pos) and 0 < kept[2] < len(pos) and kept[3] <= len(pos)  # new: listed
+    assert kept[4] > 0 and kept[5] < len(pos) // 2
+    with pytest.raises(ValueError, match="skin"):
+        kernel_candidates(pos, sigma, g, 0.0)
+
+
 def test_kernel_grid_must_fit_the_kernel(mesh):
     from transport.coupling.exchange import kernel_grid
 

@@ -235,6 +235,53 @@ def test_fused_gap_coupling_is_the_general_path_bit_for_bit(tmp_path):
     assert np.abs(runs["fused"][2]).max() > 0
 
 
+def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
+    # free spheres, no lift, the 3-D model: Simulation.couple takes VolumeModel.kernel_exchange (the kernel rows,
+    # a transpose and three passes) and apply_fluid_forces VolumeModel.kernel_forces; the numbers are those of
+    # locate / spread / gather / velocity_at / drag_coefficients / momentum_split and scipy's sparse products,
+    # to the bit, at one thread and at two. 3000 grains (above SERIAL_BELOW, so the passes run in parallel)
+    # near the cell centres, with random velocities; the fluid's velocity a non-uniform field, another one
+    # after the "step" (set by hand, so that every run sees the same)
+    sim = build_simulation(config(tmp_path, "fusedv", model="volume"), volume_geometry)
+    s = sim.fluid.solver
+    rng = np.random.default_rng(7)
+    n = 3000
+    centre = s.mesh.cell_centre
+    pos = centre[rng.integers(0, len(centre), n)] + rng.normal(0, 0.3e-3, (n, 3))
+    radius = rng.uniform(0.25e-3, 0.35e-3, n)
+    sim.dem.insert_spheres(pos, rng.normal(0, 0.05, (n, 3)), np.zeros((n, 3)), radius)
+    assert sim._fused() and sim.dem.n == n
+    u0 = 0.3 * rng.uniform(0.5, 1.5, s.U.shape)
+    u1 = u0 + rng.normal(0, 0.02, s.U.shape)
+
+    def once(fused):
+        sim._fused = lambda: fused
+        s.U = u0.copy()
+        sim.couple()
+        loc = sim._held["kernel"].loc if fused else sim._held["loc"]
+        k = sim._held["kernel"].k if fused else sim._held["k"]
+        numbers = (s.alpha.copy(), s.source_implicit.copy(), s.source_explicit.copy(), k.copy(), loc.cell.copy(),
+                   loc.weights.indptr.copy(), loc.weights.indices.copy(), loc.weights.data.copy())
+        s.U = u1.copy()
+        sim.apply_fluid_forces()
+        return numbers + (sim.dem.fext.copy(), sim.last_exchange.copy())
+
+    import numba
+
+    general = once(False)
+    fused = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):  # two where numba has them
+        numba.set_num_threads(threads)
+        try:
+            fused.append(once(True))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    del sim._fused
+    for a, b, c in zip(general, *fused):
+        assert np.array_equal(a, b) and np.array_equal(b, c)
+    assert general[0].min() < 1.0 and general[1].max() > 0 and np.abs(general[-1]).max() > 0
+
+
 def test_locate_hint_is_only_a_shortcut(tmp_path):
     # any hint (right, wrong, out of range, none) gives the nearest centre by brute force (ties: lower index)
     cfg = config(tmp_path, "hint", walls="planar")

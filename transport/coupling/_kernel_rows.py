@@ -84,3 +84,100 @@ def compact_rows(slot, used, ptr, cols, w, out_cols, out_w):
         for t in range(used[q]):
             out_cols[b + t] = cols[a + t]
             out_w[b + t] = w[a + t]
+
+
+@njit(parallel=True, cache=True)
+def stale_points(p, ref, skin2, stale):
+    """``stale[q]``: point ``q`` has no listed candidates (``q >= len(ref)``) or lies farther than ``sqrt(skin2)``
+    from ``ref[q]``, the point its candidates were listed at. Returns how many are stale."""
+    n_ref = ref.shape[0]
+    m = 0
+    for q in prange(p.shape[0]):
+        s = True
+        if q < n_ref:
+            d = (p[q, 0] - ref[q, 0]) ** 2 + (p[q, 1] - ref[q, 1]) ** 2 + (p[q, 2] - ref[q, 2]) ** 2
+            s = not (d <= skin2)
+        stale[q] = s
+        m += 1 if s else 0
+    return m
+
+
+@njit(parallel=True, cache=True)
+def candidate_bounds(p, stale, old_count, lo, h, dims, start, bound):
+    """``bound[q]``: room for point ``q``'s candidates, at least 1: the centres in its 27 bins if it is stale
+    (as :func:`capacity_rows`), else its listed count."""
+    n1, n2 = dims[1], dims[2]
+    for q in prange(p.shape[0]):
+        if stale[q]:
+            i0, i1, j0, j1, k0, k1 = _bins_around(p[q, 0], p[q, 1], p[q, 2], lo, h, dims)
+            m = 0
+            for i in range(i0, i1 + 1):
+                for j in range(j0, j1 + 1):
+                    b = (i * n1 + j) * n2
+                    m += start[b + k1 + 1] - start[b + k0]
+        else:
+            m = old_count[q]
+        bound[q] = max(m, 1)
+
+
+@njit(parallel=True, cache=True)
+def refresh_candidates(p, stale, ref, cs, lo, h, dims, start, far2, old_start, old_count, old_cand, new_start,
+                       new_count, new_cand, new_ref):
+    """Each point's candidates into ``new_cand[new_start[q]:]``: a stale point's listed afresh (the bin-order
+    indices ``s`` into ``cs`` of the centres within ``sqrt(far2)``, in the order :func:`fill_rows` scans
+    them) and ``new_ref[q]`` its position; any other's copied with its ``ref``."""
+    n1, n2 = dims[1], dims[2]
+    for q in prange(p.shape[0]):
+        a = new_start[q]
+        if not stale[q]:
+            o = old_start[q]
+            for t in range(old_count[q]):
+                new_cand[a + t] = old_cand[o + t]
+            new_count[q] = old_count[q]
+            new_ref[q, 0], new_ref[q, 1], new_ref[q, 2] = ref[q, 0], ref[q, 1], ref[q, 2]
+            continue
+        x, y, z = p[q, 0], p[q, 1], p[q, 2]
+        i0, i1, j0, j1, k0, k1 = _bins_around(x, y, z, lo, h, dims)
+        e = a
+        for i in range(i0, i1 + 1):
+            for j in range(j0, j1 + 1):
+                for k in range(k0, k1 + 1):
+                    b = (i * n1 + j) * n2 + k
+                    for s in range(start[b], start[b + 1]):
+                        d = (x - cs[s, 0]) ** 2 + (y - cs[s, 1]) ** 2 + (z - cs[s, 2]) ** 2
+                        if d <= far2:
+                            new_cand[e] = s
+                            e += 1
+        new_count[q] = e - a
+        new_ref[q, 0], new_ref[q, 1], new_ref[q, 2] = x, y, z
+
+
+@njit(parallel=True, cache=True)
+def fill_rows_from(p, cs, cw, order, reach2, sigma, cstart, ccount, cand, cols, w, used, near):
+    """:func:`fill_rows` over each point's candidates ``cand[cstart[q]:cstart[q] + ccount[q]]`` (from
+    :func:`refresh_candidates`): row ``q`` into ``cols``/``w`` from ``cstart[q]``. The same rows, to the bit, as
+    :func:`fill_rows` wherever the candidates hold every centre within reach of the point: the same centres in
+    the same order, the same arithmetic."""
+    g = -0.5 / (sigma * sigma)
+    for q in prange(p.shape[0]):
+        x, y, z = p[q, 0], p[q, 1], p[q, 2]
+        a = cstart[q]
+        e = a
+        tot = 0.0
+        best, arg = reach2, -1
+        for t in range(a, a + ccount[q]):
+            s = cand[t]
+            d = (x - cs[s, 0]) ** 2 + (y - cs[s, 1]) ** 2 + (z - cs[s, 2]) ** 2
+            if d <= reach2:
+                m = order[s]
+                if d < best or (d == best and (m < arg or arg < 0)):
+                    best, arg = d, m
+                cols[e] = m
+                we = cw[m] * math.exp(g * d)
+                w[e] = we
+                tot += we
+                e += 1
+        for t in range(a, e):
+            w[t] /= tot
+        used[q] = e - a
+        near[q] = arg

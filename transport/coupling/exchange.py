@@ -42,6 +42,8 @@ holds at rough walls, corners, the fracture's edges and junctions.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
@@ -50,7 +52,8 @@ from ..dem.engine import threads_for
 from . import _kernel_rows as _rows
 from .centres import CentreGrid
 
-__all__ = ["kernel_grid", "kernel_locate", "kernel_weights", "kernel_balance", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
+__all__ = ["kernel_grid", "kernel_locate", "kernel_weights", "kernel_balance", "kernel_candidates", "KernelCandidates",
+           "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
 
 KERNEL_REACH = 3.0  # cells within this many kernel widths of a grain share its volume and force
 KERNELS = ("balanced", "truncated")
@@ -177,26 +180,100 @@ def kernel_locate(position, cell_volume, sigma: float, grid: CentreGrid, *, cell
     return _kernel_matrix(x, grid, np.asarray(cell_volume, dtype=np.float64), float(sigma), cell_factor, None)
 
 
+@dataclass(frozen=True)
+class KernelCandidates:
+    """Each grain's candidate cells for the kernel rows, kept across calls as a DEM keeps a neighbour list: the
+    centres within the kernel's reach plus ``skin`` [m] of the point ``ref[q]`` (n, 3) [m] slot ``q`` had when
+    they were listed, so they hold every centre within reach of any point within ``skin`` of it. ``start``
+    (n + 1,) int64, ``count`` (n,) int64: slot ``q``'s list ``cand[start[q]:start[q] + count[q]]``, indices into
+    the grid's bin-ordered centres in the order its bins are scanned (``_kernel_rows``); ``stale``: how many
+    slots the last :func:`kernel_candidates` listed afresh. Made for one ``grid`` and ``sigma``."""
+
+    ref: np.ndarray
+    start: np.ndarray
+    count: np.ndarray
+    cand: np.ndarray
+    skin: float
+    sigma: float
+    grid: CentreGrid
+    stale: int
+
+
+def kernel_candidates(position, sigma: float, grid: CentreGrid, skin: float,
+                      previous: KernelCandidates | None = None) -> KernelCandidates:
+    """The candidate lists of grains at ``position`` (n, 3) [m] for :func:`kernel_locate` (``skin`` [m] > 0):
+    ``previous``'s list of each slot where the grain there lies within ``skin`` of the point it was listed at,
+    the bins' centres within reach + skin listed afresh for every other slot (a grain that moved, a new
+    slot, or every slot when ``previous`` is None or was made for another grid or sigma).
+
+    Which slots are listed afresh changes the time only, never the rows: a slot's list holds every centre
+    within reach of its grain either way, in the order the bins are scanned."""
+    if not (np.isfinite(skin) and skin > 0):
+        raise ValueError(f"skin = {skin!r} must be a finite number > 0 [m]")
+    x = np.ascontiguousarray(position, dtype=np.float64).reshape(-1, 3)
+    n = len(x)
+    g = grid
+    reach = KERNEL_REACH * float(sigma)
+    if g.h < reach * (1.0 - 1e-12):
+        raise ValueError(f"grid: bins of {g.h:g} m; this kernel needs bins of at least its reach {reach:g} m")
+    far = (reach + skin) * (1.0 + 1e-9)  # margins far above rounding: a listed slot misses no centre within reach
+    skin2 = (skin * (1.0 - 1e-9)) ** 2
+    p = previous
+    if p is None or p.grid is not g or p.sigma != float(sigma) or p.skin != float(skin):
+        p = KernelCandidates(np.zeros((0, 3)), np.zeros(1, np.int64), np.zeros(0, np.int64), np.zeros(0, np.int64),
+                             float(skin), float(sigma), g, 0)
+    stale = np.empty(n, np.bool_)
+    bound = np.empty(n, np.int64)
+    old_count = p.count[:n] if len(p.count) >= n else np.concatenate([p.count, np.zeros(n - len(p.count), np.int64)])
+    with threads_for(n):
+        m = _rows.stale_points(x, p.ref, skin2, stale)
+        _rows.candidate_bounds(x, stale, old_count, g.lo, g.h, g.dims, g.start, bound)
+        start = np.zeros(n + 1, np.int64)
+        np.cumsum(bound, out=start[1:])
+        count, cand, ref = np.empty(n, np.int64), np.empty(start[-1], np.int64), np.empty((n, 3))
+        old_start = p.start[:n] if len(p.start) > n else np.concatenate([p.start[:-1], np.zeros(n - len(p.start) + 1,
+                                                                                                  np.int64)])
+        _rows.refresh_candidates(x, stale, p.ref, g.binned, g.lo, g.h, g.dims, g.start, far * far, old_start,
+                                 old_count, p.cand, start, count, cand, ref)
+    return KernelCandidates(ref, start, count, cand, float(skin), float(sigma), g, int(m))
+
+
 def _kernel_matrix(x, g, vol, sigma, cell_factor, own):
-    """``(own, W)`` by the compiled passes (``_kernel_rows``) for grains ``x`` (n >= 1, finite) on grid ``g`` of
-    the ``len(vol)`` cells; ``own`` None: the nearest centre, from the same search (the bin grid's ring search
-    for a grain with no centre within reach). A grain with no centre within reach takes its own cell with
-    weight 1."""
+    """``(own, W)``: :func:`_kernel_csr`'s arrays as a scipy CSR matrix (n, k)."""
+    own, ptr, cols, w = _kernel_csr(x, g, vol, sigma, cell_factor, own)
+    return own, sp.csr_matrix((w, cols, ptr), shape=(len(x), len(vol)))
+
+
+def _kernel_csr(x, g, vol, sigma, cell_factor, own, candidates=None):
+    """``(own, ptr, cols, w)``, the kernel matrix's CSR arrays, by the compiled passes (``_kernel_rows``) for
+    grains ``x`` (n >= 1, finite) on grid ``g`` of the ``len(vol)`` cells; ``own`` None: the nearest centre,
+    from the same search (the bin grid's ring search for a grain with no centre within reach). A grain with
+    no centre within reach takes its own cell with weight 1. ``candidates``: None (each grain's 27 bins are
+    searched) or :func:`kernel_candidates` of ``x`` on ``g`` (only each grain's list is): the same arrays."""
     n, k = len(x), len(vol)
     reach = KERNEL_REACH * sigma
     if len(g.centres) != k or g.h < reach * (1.0 - 1e-12):
         raise ValueError(f"grid: {len(g.centres)} centres in bins of {g.h:g} m; this kernel needs the {k} cell "
                          f"centres in bins of at least its reach {reach:g} m (kernel_grid)")
     cw = vol if cell_factor is None else vol * _checked_factor(cell_factor, k)
-    cap = np.empty(n, np.int64)
     used, near = np.empty(n, np.int64), np.empty(n, np.int64)
     with threads_for(n):
-        _rows.capacity_rows(x, g.lo, g.h, g.dims, g.start, cap)
-        slot = np.zeros(n + 1, np.int64)
-        np.cumsum(cap, out=slot[1:])
-        cols, w = np.empty(slot[-1], np.int64), np.empty(slot[-1])
-        _rows.fill_rows(x, g.binned, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order,
-                        reach * reach, sigma, slot, cols, w, used, near)
+        if candidates is None:
+            cap = np.empty(n, np.int64)
+            _rows.capacity_rows(x, g.lo, g.h, g.dims, g.start, cap)
+            slot = np.zeros(n + 1, np.int64)
+            np.cumsum(cap, out=slot[1:])
+            cols, w = np.empty(slot[-1], np.int64), np.empty(slot[-1])
+            _rows.fill_rows(x, g.binned, np.ascontiguousarray(cw), g.lo, g.h, g.dims, g.start, g.order,
+                            reach * reach, sigma, slot, cols, w, used, near)
+        else:
+            c = candidates
+            if c.grid is not g or c.sigma != sigma or len(c.count) != n:
+                raise ValueError("candidates: made for another grid, kernel width or number of grains")
+            slot = c.start
+            cols, w = np.empty(slot[-1], np.int64), np.empty(slot[-1])
+            _rows.fill_rows_from(x, g.binned, np.ascontiguousarray(cw), g.order, reach * reach, sigma, slot, c.count,
+                                 c.cand, cols, w, used, near)
         lonely = np.nonzero(used == 0)[0]
         if own is None:
             own = near
@@ -210,7 +287,7 @@ def _kernel_matrix(x, g, vol, sigma, cell_factor, own):
         np.cumsum(used, out=ptr[1:])
         out_cols, out_w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
         _rows.compact_rows(slot, used, ptr, cols, w, out_cols, out_w)
-    return own, sp.csr_matrix((out_w, out_cols, ptr), shape=(n, k))
+    return own, ptr, out_cols, out_w
 
 
 def _checked_factor(cell_factor, k):
