@@ -46,8 +46,8 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from .coupling import _kernel_exchange as _kx
-from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_csr, kernel_balance, kernel_candidates,
-                                kernel_grid, kernel_locate, kernel_weights, momentum_split)
+from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_slots, kernel_balance, kernel_candidates,
+                                kernel_grid, kernel_locate, kernel_weights, momentum_split, packed_rows)
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .coupling.centres import CentreGrid
@@ -94,13 +94,15 @@ class CellExchange:
 
 @dataclass(frozen=True)
 class KernelExchange:
-    """What ``VolumeModel.kernel_exchange`` hands the run: ``loc`` the grains' KernelLocation; ``alpha`` (k,) the
-    cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s]; ``implicit`` (k,) [kg/(m³ s)] and
-    ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp`` (``exchange.momentum_split``); ``volume``
-    (n,) [m³], the grains'; ``rows`` the kernel matrix's CSR arrays ``(ptr, cols, w)``, for ``kernel_forces``;
-    ``candidates`` the grains' kernel candidate lists, for the next call (``exchange.KernelCandidates``)."""
+    """What ``VolumeModel.kernel_exchange`` hands the run: ``own`` (n,) int64, each grain's nearest cell;
+    ``alpha`` (k,) the cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s]; ``implicit``
+    (k,) [kg/(m³ s)] and ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp``
+    (``exchange.momentum_split``); ``volume`` (n,) [m³], the grains'; ``rows`` the kernel matrix's rows
+    ``(start, used, cols, w)``, row ``p`` in ``[start[p], start[p] + used[p])`` (not packed), for
+    ``kernel_forces``; ``candidates`` the grains' kernel candidate lists, for the next call
+    (``exchange.KernelCandidates``). ``loc``: the grains' KernelLocation, its CSR packed when asked for."""
 
-    loc: KernelLocation
+    own: np.ndarray
     alpha: np.ndarray
     k: np.ndarray
     implicit: np.ndarray
@@ -108,6 +110,11 @@ class KernelExchange:
     volume: np.ndarray
     rows: tuple
     candidates: KernelCandidates
+
+    @property
+    def loc(self) -> KernelLocation:
+        ptr, cols, w = packed_rows(*self.rows)
+        return KernelLocation(self.own, sp.csr_matrix((w, cols, ptr), shape=(len(self.own), len(self.alpha))))
 
 
 class GapModel:
@@ -348,34 +355,30 @@ class VolumeModel:
         if not np.all(radius > 0):
             raise ValueError("radius must be > 0 [m]")
         cand = kernel_candidates(x, self.kernel_width, self._grid, self.skin, candidates)
-        own, ptr, cols, w = _kernel_csr(x, self._grid, self.cell_volume, self.kernel_width, self._factor, None, cand)
-        nnz = len(cols)
-        counts = np.empty((min(_kx.TRANSPOSE_BLOCKS, n), kc), np.int64)
-        tptr, tgrain, tw = np.empty(kc + 1, np.int64), np.empty(nnz, np.int64), np.empty(nnz)
-        alpha = np.empty(kc)
+        own, start, used, cols, w = _kernel_slots(x, self._grid, self.cell_volume, self.kernel_width, self._factor,
+                                                  None, cand)
+        alpha, solid = np.empty(kc), np.empty(kc)
         volume = 4.0 / 3.0 * np.pi * radius ** 3  # numpy's, as the general path's (numba's pow may differ by an ulp)
         k, ku = np.empty(n), np.empty((n, 3))
         implicit, explicit = np.empty(kc), np.empty((kc, 3))
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
+        _kx.kernel_void_fraction(start, used, cols, w, volume, self.cell_volume, float(floor), solid, alpha)
         with _threads_for(n):
-            _kx.transpose_rows(ptr, cols, w, kc, counts, tptr, tgrain, tw)
-            _kx.kernel_void_fraction(tptr, tgrain, tw, volume, self.cell_volume, float(floor), alpha)
-            _kx.kernel_drag(ptr, cols, w, alpha, u, u_p, radius, float(rho_f), float(mu_f), k, ku)
-            _kx.kernel_source(tptr, tgrain, tw, k, ku, self.cell_volume, implicit, explicit)
-        loc = KernelLocation(own, sp.csr_matrix((w, cols, ptr), shape=(n, kc)))
-        return KernelExchange(loc, alpha, k, implicit, explicit, volume, (ptr, cols, w), cand)
+            _kx.kernel_drag(start, used, cols, w, alpha, u, u_p, radius, float(rho_f), float(mu_f), k, ku)
+        _kx.kernel_source(start, used, cols, w, k, ku, self.cell_volume, implicit, explicit)
+        return KernelExchange(own, alpha, k, implicit, explicit, volume, (start, used, cols, w), cand)
 
     def kernel_forces(self, ex: KernelExchange, u_p, *, rho_f: float, gravity):
         """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force
         on the grains with buoyancy ``-rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²]), as ``exchange, force``;
         ``ex`` from :meth:`kernel_exchange`, ``u_p`` the velocities it was given."""
-        ptr, cols, w = ex.rows
-        n = len(ptr) - 1
+        start, used, cols, w = ex.rows
+        n = len(used)
         u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
         g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)
         exchange, force = np.empty((n, 3)), np.empty((n, 3))
         with _threads_for(n):
-            _kx.kernel_forces(ptr, cols, w, np.ascontiguousarray(self.solver.U, dtype=np.float64), u_p, ex.k,
+            _kx.kernel_forces(start, used, cols, w, np.ascontiguousarray(self.solver.U, dtype=np.float64), u_p, ex.k,
                               ex.volume, float(rho_f), g, exchange, force)
         return exchange, force
 

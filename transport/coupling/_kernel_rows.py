@@ -181,3 +181,12 @@ def fill_rows_from(p, cs, cw, order, reach2, sigma, cstart, ccount, cand, cols, 
             w[t] /= tot
         used[q] = e - a
         near[q] = arg
+
+
+@njit(parallel=True, cache=True)
+def pack_lists(slot, count, ptr, cand, out):
+    """Lists ``cand[slot[q]:slot[q] + count[q]]`` packed to ``out[ptr[q]:]``."""
+    for q in prange(count.shape[0]):
+        a, b = slot[q], ptr[q]
+        for t in range(count[q]):
+            out[b + t] = cand[a + t]

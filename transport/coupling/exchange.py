@@ -53,7 +53,7 @@ from . import _kernel_rows as _rows
 from .centres import CentreGrid
 
 __all__ = ["kernel_grid", "kernel_locate", "kernel_weights", "kernel_balance", "kernel_candidates", "KernelCandidates",
-           "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
+           "packed_rows", "void_fraction", "momentum_split", "KERNEL_REACH", "KERNELS"]
 
 KERNEL_REACH = 3.0  # cells within this many kernel widths of a grain share its volume and force
 KERNELS = ("balanced", "truncated")
@@ -227,6 +227,8 @@ def kernel_candidates(position, sigma: float, grid: CentreGrid, skin: float,
     old_count = p.count[:n] if len(p.count) >= n else np.concatenate([p.count, np.zeros(n - len(p.count), np.int64)])
     with threads_for(n):
         m = _rows.stale_points(x, p.ref, skin2, stale)
+        if m == 0 and len(p.count) == n:
+            return p if p.stale == 0 else KernelCandidates(p.ref, p.start, p.count, p.cand, p.skin, p.sigma, g, 0)
         _rows.candidate_bounds(x, stale, old_count, g.lo, g.h, g.dims, g.start, bound)
         start = np.zeros(n + 1, np.int64)
         np.cumsum(bound, out=start[1:])
@@ -235,7 +237,13 @@ def kernel_candidates(position, sigma: float, grid: CentreGrid, skin: float,
                                                                                                   np.int64)])
         _rows.refresh_candidates(x, stale, p.ref, g.binned, g.lo, g.h, g.dims, g.start, far * far, old_start,
                                  old_count, p.cand, start, count, cand, ref)
-    return KernelCandidates(ref, start, count, cand, float(skin), float(sigma), g, int(m))
+        # packed (room for at least one entry each): the rows are filled in this layout, and a stale slot's
+        # room (its 27 bins) is about three times its list
+        packed = np.zeros(n + 1, np.int64)
+        np.cumsum(np.maximum(count, 1), out=packed[1:])
+        out = np.empty(packed[-1], np.int64)
+        _rows.pack_lists(start, count, packed, cand, out)
+    return KernelCandidates(ref, packed, count, out, float(skin), float(sigma), g, int(m))
 
 
 def _kernel_matrix(x, g, vol, sigma, cell_factor, own):
@@ -245,11 +253,29 @@ def _kernel_matrix(x, g, vol, sigma, cell_factor, own):
 
 
 def _kernel_csr(x, g, vol, sigma, cell_factor, own, candidates=None):
-    """``(own, ptr, cols, w)``, the kernel matrix's CSR arrays, by the compiled passes (``_kernel_rows``) for
-    grains ``x`` (n >= 1, finite) on grid ``g`` of the ``len(vol)`` cells; ``own`` None: the nearest centre,
-    from the same search (the bin grid's ring search for a grain with no centre within reach). A grain with
-    no centre within reach takes its own cell with weight 1. ``candidates``: None (each grain's 27 bins are
-    searched) or :func:`kernel_candidates` of ``x`` on ``g`` (only each grain's list is): the same arrays."""
+    """``(own, ptr, cols, w)``, the kernel matrix's CSR arrays: :func:`_kernel_slots`' rows packed."""
+    own, slot, used, cols, w = _kernel_slots(x, g, vol, sigma, cell_factor, own, candidates)
+    return (own,) + packed_rows(slot, used, cols, w)
+
+
+def packed_rows(slot, used, cols, w):
+    """``(ptr, cols, w)``, CSR, of the rows ``cols``/``w[slot[q]:slot[q] + used[q]]`` (:func:`_kernel_slots`)."""
+    n = len(used)
+    with threads_for(n):
+        ptr = np.zeros(n + 1, np.int64)
+        np.cumsum(used, out=ptr[1:])
+        out_cols, out_w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
+        _rows.compact_rows(slot, used, ptr, cols, w, out_cols, out_w)
+    return ptr, out_cols, out_w
+
+
+def _kernel_slots(x, g, vol, sigma, cell_factor, own, candidates=None):
+    """``(own, slot, used, cols, w)``: row ``q`` of the kernel matrix is ``cols``/``w[slot[q]:slot[q] + used[q]]``,
+    by the compiled passes (``_kernel_rows``), for grains ``x`` (n >= 1, finite) on grid ``g`` of the
+    ``len(vol)`` cells; ``own`` None: the nearest centre, from the same search (the bin grid's ring search for
+    a grain with no centre within reach). A grain with no centre within reach takes its own cell with weight
+    1. ``candidates``: None (each grain's 27 bins are searched) or :func:`kernel_candidates` of ``x`` on ``g``
+    (only each grain's list is): the same rows."""
     n, k = len(x), len(vol)
     reach = KERNEL_REACH * sigma
     if len(g.centres) != k or g.h < reach * (1.0 - 1e-12):
@@ -283,11 +309,7 @@ def _kernel_csr(x, g, vol, sigma, cell_factor, own, candidates=None):
             cols[slot[lonely]] = own[lonely]
             w[slot[lonely]] = 1.0
             used[lonely] = 1
-        ptr = np.zeros(n + 1, np.int64)
-        np.cumsum(used, out=ptr[1:])
-        out_cols, out_w = np.empty(ptr[-1], np.int64), np.empty(ptr[-1])
-        _rows.compact_rows(slot, used, ptr, cols, w, out_cols, out_w)
-    return own, ptr, out_cols, out_w
+    return own, slot, used, cols, w
 
 
 def _checked_factor(cell_factor, k):
