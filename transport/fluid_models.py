@@ -41,6 +41,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import scipy.sparse as sp
 from scipy.spatial import cKDTree
@@ -362,10 +363,12 @@ class VolumeModel:
         k, ku = np.empty(n), np.empty((n, 3))
         implicit, explicit = np.empty(kc), np.empty((kc, 3))
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
-        _kx.kernel_void_fraction(start, used, cols, w, volume, self.cell_volume, float(floor), solid, alpha)
         with _threads_for(n):
+            parts = numba.get_num_threads()  # cell ranges of the per-cell sums: any number gives the same bits
+            _kx.kernel_void_fraction(start, used, cols, w, volume, self.cell_volume, float(floor), parts, solid,
+                                     alpha)
             _kx.kernel_drag(start, used, cols, w, alpha, u, u_p, radius, float(rho_f), float(mu_f), k, ku)
-        _kx.kernel_source(start, used, cols, w, k, ku, self.cell_volume, implicit, explicit)
+            _kx.kernel_source(start, used, cols, w, k, ku, self.cell_volume, parts, implicit, explicit)
         return KernelExchange(own, alpha, k, implicit, explicit, volume, (start, used, cols, w), cand)
 
     def kernel_forces(self, ex: KernelExchange, u_p, *, rho_f: float, gravity):

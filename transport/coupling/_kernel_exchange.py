@@ -5,16 +5,18 @@ What ``Simulation.couple`` and ``apply_fluid_forces`` do through the fluid inter
 ``VolumeModel.kernel_exchange``). Row ``p`` of ``W`` is ``cols``/``w[start[p]:start[p] + used[p]]`` (the rows
 as ``_kernel_rows`` fills them, not packed)::
 
-    1. void fraction (serial)        solid_c <- sum_p W[p, c] V_p in grain order ; alpha_c <- clip(1 - solid_c / V_c, floor, 1)
+    1. void fraction (cell ranges)   solid_c <- sum_p W[p, c] V_p in grain order ;
+                                     alpha_c <- clip(1 - solid_c / V_c, floor, 1)
     2. drag (prange over grains)     alpha_p <- min(W alpha, 1) ; u_f <- W U ; K <- Di Felice (alpha_p, |u_f - u_p|)
-    3. source (serial)               K_imp,c <- (sum_p W[p, c] K_p) / V_c ; S_exp,c <- (sum_p W[p, c] K_p u_p) / V_c
+    3. source (cell ranges)          K_imp,c <- (sum_p W[p, c] K_p) / V_c ; S_exp,c <- (sum_p W[p, c] K_p u_p) / V_c
     4. forces (prange over grains)   after the fluid step: exchange_p <- K_p (W U - u_p) ;
                                      force_p <- exchange_p - rho_f V_p g (buoyancy)
 
 Each sum runs in the order scipy's ``csr_matvec`` (``W @ x``: a row's entries in turn) or ``csc_matvec``
 (``W.T @ x``: grain by grain, each adding into its cells) takes it, from 0, so the numbers are those of the
-general path's sparse products to the bit. The per-cell sums (1, 3) are serial: one writer, the same
-numbers at any thread count; the prange passes write only their own grain's slots (STYLE.md principle 3).
+general path's sparse products to the bit. The per-cell sums (1, 3) give each thread a range of cells, which
+it sums grain by grain over every row (one writer per cell: the same numbers for any ranges, so at any
+thread count); the passes over grains write only their own grain's slots (STYLE.md principle 3).
 """
 
 from __future__ import annotations
@@ -26,18 +28,25 @@ from numba import njit, prange
 from .drag import k_di_felice
 
 
-@njit(cache=True)
-def kernel_void_fraction(start, used, cols, w, volume, cell_volume, floor, solid, alpha_out):
+@njit(parallel=True, cache=True)
+def kernel_void_fraction(start, used, cols, w, volume, cell_volume, floor, n_parts, solid, alpha_out):
     """``solid`` (k,) [m³] <- ``W.T V_p`` (``volume`` (n,) [m³], the grains'), summed grain by grain; ``alpha_out``
-    (k,) <- clip(1 - solid / V, floor, 1)."""
-    solid[:] = 0.0
-    for p in range(used.shape[0]):
-        v = volume[p]
-        for e in range(start[p], start[p] + used[p]):
-            solid[cols[e]] += w[e] * v
-    for c in range(cell_volume.shape[0]):
-        a = 1.0 - solid[c] / cell_volume[c]
-        alpha_out[c] = min(max(a, floor), 1.0)
+    (k,) <- clip(1 - solid / V, floor, 1). The cells in ``n_parts`` ranges, one writer each (any number of
+    ranges gives the same bits: each cell's sum runs grain by grain)."""
+    kc = cell_volume.shape[0]
+    for r in prange(n_parts):
+        c0, c1 = r * kc // n_parts, (r + 1) * kc // n_parts
+        for c in range(c0, c1):
+            solid[c] = 0.0
+        for p in range(used.shape[0]):
+            v = volume[p]
+            for e in range(start[p], start[p] + used[p]):
+                c = cols[e]
+                if c0 <= c < c1:
+                    solid[c] += w[e] * v
+        for c in range(c0, c1):
+            a = 1.0 - solid[c] / cell_volume[c]
+            alpha_out[c] = min(max(a, floor), 1.0)
 
 
 @njit(parallel=True, cache=True)
@@ -68,27 +77,34 @@ def kernel_drag(start, used, cols, w, alpha, u, u_p, radius, rho_f, mu_f, k_out,
         ku_out[q, 2] = k * u_p[q, 2]
 
 
-@njit(cache=True)
-def kernel_source(start, used, cols, w, k, ku, cell_volume, implicit_out, explicit_out):
+@njit(parallel=True, cache=True)
+def kernel_source(start, used, cols, w, k, ku, cell_volume, n_parts, implicit_out, explicit_out):
     """``implicit_out`` (k_cells,) [kg/(m³ s)] <- ``(W.T K) / V``; ``explicit_out`` (k_cells, 3) [N/m³] <-
-    ``(W.T K u_p) / V``; the sums grain by grain."""
-    implicit_out[:] = 0.0
-    explicit_out[:] = 0.0
-    for p in range(used.shape[0]):
-        kp, x0, x1, x2 = k[p], ku[p, 0], ku[p, 1], ku[p, 2]
-        for e in range(start[p], start[p] + used[p]):
-            c = cols[e]
-            we = w[e]
-            implicit_out[c] += we * kp
-            explicit_out[c, 0] += we * x0
-            explicit_out[c, 1] += we * x1
-            explicit_out[c, 2] += we * x2
-    for c in range(cell_volume.shape[0]):
-        v = cell_volume[c]
-        implicit_out[c] = implicit_out[c] / v
-        explicit_out[c, 0] = explicit_out[c, 0] / v
-        explicit_out[c, 1] = explicit_out[c, 1] / v
-        explicit_out[c, 2] = explicit_out[c, 2] / v
+    ``(W.T K u_p) / V``; the sums grain by grain, the cells in ``n_parts`` ranges as in
+    :func:`kernel_void_fraction`."""
+    kc = cell_volume.shape[0]
+    for r in prange(n_parts):
+        c0, c1 = r * kc // n_parts, (r + 1) * kc // n_parts
+        for c in range(c0, c1):
+            implicit_out[c] = 0.0
+            explicit_out[c, 0] = 0.0
+            explicit_out[c, 1] = 0.0
+            explicit_out[c, 2] = 0.0
+        for p in range(used.shape[0]):
+            for e in range(start[p], start[p] + used[p]):
+                c = cols[e]
+                if c0 <= c < c1:
+                    we = w[e]
+                    implicit_out[c] += we * k[p]
+                    explicit_out[c, 0] += we * ku[p, 0]
+                    explicit_out[c, 1] += we * ku[p, 1]
+                    explicit_out[c, 2] += we * ku[p, 2]
+        for c in range(c0, c1):
+            v = cell_volume[c]
+            implicit_out[c] = implicit_out[c] / v
+            explicit_out[c, 0] = explicit_out[c, 0] / v
+            explicit_out[c, 1] = explicit_out[c, 1] / v
+            explicit_out[c, 2] = explicit_out[c, 2] / v
 
 
 @njit(parallel=True, cache=True)
