@@ -212,8 +212,10 @@ class GapModel:
             raise ValueError("radius must be > 0 [m]")
         m = self.flow.mesh
         g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)
-        alpha, solid, volume = np.empty(self.n_cells), np.empty(self.n_cells), np.empty(n)
-        _cell.cell_void_fraction(cell, radius, self.cell_volume, float(floor), volume, solid, alpha)
+        alpha, solid = np.empty(self.n_cells), np.empty(self.n_cells)
+        # numpy's r ** 3, as the general path's: numba's (libm's pow) differs in the last bit for some r
+        volume = 4.0 / 3.0 * np.pi * radius ** 3
+        _cell.cell_void_fraction(cell, volume, self.cell_volume, float(floor), solid, alpha)
         k, exchange, force, source = np.empty(n), np.empty((n, 3)), np.empty((n, 3)), np.empty((self.n_cells, 3))
         with _threads_for(n):
             _cell.cell_drag(cell, y_hat, np.ascontiguousarray(self.flow.velocity), m.aperture, alpha, u_p, radius,

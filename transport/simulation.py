@@ -171,7 +171,8 @@ class Simulation:
         Free spheres without lift take one fused path: in the gap model's own cells
         ``GapModel.cell_exchange`` (three passes over arrays, with last step's cells as the hint of where the
         grains are), in the volume model ``VolumeModel.kernel_exchange`` (the kernel rows, from candidate
-        lists kept across steps while the grains move less than a skin, and four passes);
+        lists kept across steps while the grains move less than a skin, then three passes, and one more
+        in apply_fluid_forces);
         both give the same numbers as the general path, to the bit."""
         d = self.dem
         if self._fused():

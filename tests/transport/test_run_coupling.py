@@ -218,6 +218,8 @@ def test_fused_gap_coupling_is_the_general_path_bit_for_bit(tmp_path):
         sim.step()
     rng = np.random.default_rng(2)
     sim.dem.vel[:] += rng.normal(0, 0.02, sim.dem.vel.shape)
+    # radii of a spread (numpy's r ** 3 and libm's pow differ in the last bit for some: the volumes come from numpy)
+    sim.dem.radius[:] *= rng.uniform(0.8, 1.2, len(sim.dem.radius))
     assert sim._fused()
     runs = {}
     for name, fused, threads in (("general", False, None), ("fused", True, 1), ("fused2", True, 2)):

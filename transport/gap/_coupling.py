@@ -10,7 +10,7 @@ What ``Simulation.couple`` does through the fluid interface for the gap model wi
                                      least as near as x_c lies among them); else the ring search of the bin
                                      grid (``coupling.centres``). Ties go to the lower index, as in the ring search.
                                      y_hat <- (x - x_c) . n_c - offset
-    2. void fraction (serial)        V_p <- 4/3 pi r³ ; solid_c <- sum over grains in grain order ;
+    2. void fraction (serial)        solid_c <- sum of V_p (numpy's 4/3 pi r³) over grains in grain order ;
                                      alpha_c <- clip(1 - solid_c / V_c, floor, 1)
     3. drag (prange over grains)     u_f <- parabolic profile of U_c at y_hat ; K <- Di Felice (alpha_c, |u_f - u_p|)
                                      exchange_p <- K (u_f - u_p) ; force_p <- exchange_p - rho_f V_p g (buoyancy)
@@ -70,14 +70,12 @@ def locate_cells(p, hint, c, gap2, near_start, near, lo, h, dims, start, order, 
 
 
 @njit(cache=True)
-def cell_void_fraction(cell, radius, cell_volume, floor, volume_out, solid, alpha_out):
-    """``volume_out`` (n,) [m³] <- the grains' volumes; ``solid`` (k,) [m³] <- their sums per cell in grain
-    order; ``alpha_out`` (k,) <- clip(1 - solid / V, floor, 1)."""
+def cell_void_fraction(cell, volume, cell_volume, floor, solid, alpha_out):
+    """``solid`` (k,) [m³] <- the grains' volumes ``volume`` (n,) [m³] summed per cell in grain order;
+    ``alpha_out`` (k,) <- clip(1 - solid / V, floor, 1)."""
     solid[:] = 0.0
     for q in range(cell.shape[0]):
-        v = 4.0 / 3.0 * math.pi * radius[q] ** 3.0  # as numpy's ``4.0 / 3.0 * np.pi * r ** 3``
-        volume_out[q] = v
-        solid[cell[q]] += v
+        solid[cell[q]] += volume[q]
     for i in range(solid.shape[0]):
         a = 1.0 - solid[i] / cell_volume[i]
         alpha_out[i] = min(max(a, floor), 1.0)
