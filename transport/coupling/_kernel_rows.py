@@ -26,6 +26,34 @@ def _bins_around(x, y, z, lo, h, dims):
             max(b2 - 1, 0), min(b2 + 1, n2 - 1))
 
 
+@njit(cache=True, inline="always")
+def _take(x, y, z, s, cs, cw, order, reach2, g, cols, w, e, tot, best, arg):
+    """Centre ``s`` (bin order) into the row at slot ``e`` if it lies within reach of ``(x, y, z)``: its cell,
+    its unnormalised weight ``cw[m] exp(g d²)``; the row's running sum and nearest cell (ties to the lower
+    index). Returns the updated ``(e, tot, best, arg)``. The one body of :func:`fill_rows` and
+    :func:`fill_rows_from`, so their rows agree to the bit."""
+    d = (x - cs[s, 0]) ** 2 + (y - cs[s, 1]) ** 2 + (z - cs[s, 2]) ** 2
+    if d <= reach2:
+        m = order[s]
+        if d < best or (d == best and (m < arg or arg < 0)):
+            best, arg = d, m
+        cols[e] = m
+        we = cw[m] * math.exp(g * d)
+        w[e] = we
+        tot += we
+        e += 1
+    return e, tot, best, arg
+
+
+@njit(cache=True, inline="always")
+def _close_row(q, a, e, tot, arg, w, used, near):
+    """Normalise row ``q`` (slots ``a:e``) by its sum; its length and nearest cell."""
+    for t in range(a, e):
+        w[t] /= tot
+    used[q] = e - a
+    near[q] = arg
+
+
 @njit(parallel=True, cache=True)
 def capacity_rows(p, lo, h, dims, start, cap):
     """``cap[q]``: the centres in the 27 bins around point ``q``, at least 1 (a bound on its row's length)."""
@@ -60,20 +88,8 @@ def fill_rows(p, cs, cw, lo, h, dims, start, order, reach2, sigma, slot, cols, w
                 for k in range(k0, k1 + 1):
                     b = (i * n1 + j) * n2 + k
                     for s in range(start[b], start[b + 1]):
-                        d = (x - cs[s, 0]) ** 2 + (y - cs[s, 1]) ** 2 + (z - cs[s, 2]) ** 2
-                        if d <= reach2:
-                            m = order[s]
-                            if d < best or (d == best and (m < arg or arg < 0)):
-                                best, arg = d, m
-                            cols[e] = m
-                            we = cw[m] * math.exp(g * d)
-                            w[e] = we
-                            tot += we
-                            e += 1
-        for t in range(a, e):
-            w[t] /= tot
-        used[q] = e - a
-        near[q] = arg
+                        e, tot, best, arg = _take(x, y, z, s, cs, cw, order, reach2, g, cols, w, e, tot, best, arg)
+        _close_row(q, a, e, tot, arg, w, used, near)
 
 
 @njit(parallel=True, cache=True)
@@ -166,21 +182,8 @@ def fill_rows_from(p, cs, cw, order, reach2, sigma, cstart, ccount, cand, cols, 
         tot = 0.0
         best, arg = reach2, -1
         for t in range(a, a + ccount[q]):
-            s = cand[t]
-            d = (x - cs[s, 0]) ** 2 + (y - cs[s, 1]) ** 2 + (z - cs[s, 2]) ** 2
-            if d <= reach2:
-                m = order[s]
-                if d < best or (d == best and (m < arg or arg < 0)):
-                    best, arg = d, m
-                cols[e] = m
-                we = cw[m] * math.exp(g * d)
-                w[e] = we
-                tot += we
-                e += 1
-        for t in range(a, e):
-            w[t] /= tot
-        used[q] = e - a
-        near[q] = arg
+            e, tot, best, arg = _take(x, y, z, cand[t], cs, cw, order, reach2, g, cols, w, e, tot, best, arg)
+        _close_row(q, a, e, tot, arg, w, used, near)
 
 
 @njit(parallel=True, cache=True)
