@@ -596,7 +596,7 @@ def gather_and_kick(pos, vel, omega, radius, mass, inertia, body, rstart, jrow, 
     ``WALL_WORK`` per wall contact of the last pass, ``block_walls`` (blocks,) int64, which this
     pass overwrites; a wrong size: grains alone); ``n_parts`` as in ``pair_forces``.
     Returns (wall contacts, grains that moved more than skin/2 since ``ref``, grains that moved more
-    than iskin/2 since ``iref`` (the inner list's reference, ``inner_pairs``), servo load [N]).
+    than iskin/2 since ``iref`` (the inner list's reference, ``pair_forces``), servo load [N]).
     """
     n = pos.shape[0]
     n_walls = wall_p.shape[0]

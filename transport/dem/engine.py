@@ -132,7 +132,7 @@ class DEM:
 
     MAX_WALLS = 62  # walls are tracked per grain in a 64-bit mask
     INNER_FRACTION = 0.125
-    """Inner skin of the pair pass's inner list (``_kernels.inner_pairs``) over the list's skin. Only
+    """Inner skin of the pair pass's inner list (``_kernels.pair_forces``) over the list's skin. Only
     the time depends on it: a pair left out cannot touch before the next refresh."""
     MESH_SLOTS = 8  # mesh contacts one sphere may have at once (grows on overflow, up to MAX_MESH_SLOTS)
     MAX_MESH_SLOTS = 48
