@@ -1,7 +1,10 @@
 """Coupling overhead at 20k grains: the coupling and the fluid against the DEM sub-steps they serve.
 
-    python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume] [--spread cell|gaussian]
-                                           [--sub-steps 10]
+    python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume]
+                                           [--spread cell|gaussian|diffusion] [--sub-steps 10]
+
+``--spread``: the gap model's ``cell`` (default) or ``gaussian``; the volume model's ``gaussian`` (default)
+or ``diffusion`` (``[fluid] spread``).
 
 The quick example's fracture (``examples/quick_90deg_jrc31.toml``, main 100 x 20 x 2 mm) with planar
 walls, so that ``n`` grains of 0.4 mm fit at random in the main fracture (random sequential addition,
@@ -42,7 +45,7 @@ def config(model: str, spread: str, sub_steps: int = 10):
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r"^jrc = .*\n", "", text, flags=re.M)
     text = re.sub(r'^diameter = "0.6 mm"\n', 'diameter = "0.4 mm"\n', text, flags=re.M)
-    extra = f'model = "{model}"\n' + (f'spread = "{spread}"\n' if model == "gap" else "")
+    extra = f'model = "{model}"\nspread = "{spread}"\n'
     text = text.replace('inlet_velocity = "0.3 m/s"', 'inlet_velocity = "0.3 m/s"\n' + extra.rstrip("\n"))
     if model == "volume":
         text = re.sub(r'^mesh = "tet"\n', 'mesh = "layered"\nlayers = 4\n', text, flags=re.M)
@@ -57,9 +60,12 @@ def main(argv=None):
     ap.add_argument("--n", type=int, default=20000)
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--model", choices=("gap", "volume"), default="gap")
-    ap.add_argument("--spread", choices=("cell", "gaussian"), default="cell")
+    ap.add_argument("--spread", choices=("cell", "gaussian", "diffusion"), default=None,
+                    help="gap: cell (default) or gaussian; volume: gaussian (default) or diffusion")
     ap.add_argument("--sub-steps", type=int, default=10, help="DEM steps per fluid step (default 10)")
     args = ap.parse_args(argv)
+    if args.spread is None:
+        args.spread = "cell" if args.model == "gap" else "gaussian"
     cfg = config(args.model, args.spread, args.sub_steps)
     sim = build_simulation(cfg, _geometry(cfg))
     r = 0.2e-3
@@ -89,7 +95,7 @@ def main(argv=None):
                 parts[name].append(dt)
     med = {k: statistics.median(v) for k, v in parts.items()}
     print(f"{sim.dem.n_grains} grains of {2 * r * 1e3:g} mm, {sim.fluid.n_cells} fluid cells ({args.model}"
-          f"{', ' + args.spread if args.model == 'gap' else ''}), {sim.n_sub} DEM steps per fluid step; "
+          f", {args.spread}), {sim.n_sub} DEM steps per fluid step; "
           f"median of {args.steps} fluid steps:\n")
     print("| part | time per fluid step [ms] |")
     print("|---|---|")

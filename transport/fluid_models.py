@@ -8,7 +8,9 @@ interface")::
     cell_volume            -> (k,) fluid-cell volumes [m³] (for the void fraction)
     spread(loc, v)         -> per-cell sums of per-grain values (volumes, forces): the gap model
                               puts each in the grain's cell; the volume model spreads it with the
-                              Gaussian kernel matrix W of ``transport.coupling.exchange`` (W.T v)
+                              Gaussian kernel matrix W of ``transport.coupling.exchange`` (W.T v), or
+                              with the diffusion kernel of ``transport.coupling.diffusion`` (``spread =
+                              "diffusion"``: W = P S, into the grain's cell and smoothed on the mesh)
     gather(loc, phi)       -> (n,) a cell field at the grains (gap: the grain's cell; volume: W phi)
     velocity_at(loc)       -> (n, 3) fluid velocity at the grains [m/s] (gap: the closure's profile
                               across the local aperture, parabolic or Brinkman; volume: W U, the
@@ -51,13 +53,19 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from .coupling import _kernel_exchange as _kx
+from .coupling.diffusion import DiffusionKernel, DiffusionWeights
 from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_slots, kernel_balance, kernel_candidates,
                                 kernel_grid, kernel_locate, kernel_weights, momentum_split, packed_rows)
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
 from .coupling.centres import CentreGrid
 
-__all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange", "KernelExchange"]
+__all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange", "KernelExchange",
+           "DiffusionExchange", "VOLUME_SPREADS"]
+
+VOLUME_SPREADS = ("gaussian", "diffusion")
+"""How ``VolumeModel`` spreads and gathers: ``"gaussian"`` (the kernel matrix of ``coupling.exchange``) or
+``"diffusion"`` (each grain into its cell, the cell fields smoothed by diffusion, ``coupling.diffusion``)."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +82,9 @@ class GapLocation:
 @dataclass(frozen=True)
 class KernelLocation:
     """Grains in the 3-D mesh: ``cell`` (n,) int64, the nearest cell centre; ``weights`` the kernel matrix
-    ``W`` (n, n_cells), rows summing to 1 (``transport.coupling.exchange.kernel_weights``)."""
+    ``W`` (n, n_cells), rows summing to 1: a scipy CSR matrix (the Gaussian,
+    ``transport.coupling.exchange.kernel_weights``) or a ``coupling.diffusion.DiffusionWeights`` (the
+    diffusion kernel ``P S``, applied without being formed; ``W @ phi`` and ``W.T @ v`` as for the matrix)."""
 
     cell: np.ndarray
     weights: sp.csr_matrix
@@ -119,6 +129,28 @@ class KernelExchange:
     def loc(self) -> KernelLocation:
         ptr, cols, w = packed_rows(*self.rows)
         return KernelLocation(self.own, sp.csr_matrix((w, cols, ptr), shape=(len(self.own), len(self.alpha))))
+
+
+@dataclass(frozen=True)
+class DiffusionExchange:
+    """What ``VolumeModel.kernel_exchange`` hands the run with the diffusion kernel: as
+    :class:`KernelExchange` (``own``, ``alpha``, ``k``, ``implicit``, ``explicit``, ``volume``), without rows
+    (each grain's row of ``W`` is its cell's row of the smoothing operator); ``weights`` that ``W``
+    (``coupling.diffusion.DiffusionWeights``); ``candidates`` the grains' cells again, the hint of where they
+    are for the next call (only a shortcut)."""
+
+    own: np.ndarray
+    alpha: np.ndarray
+    k: np.ndarray
+    implicit: np.ndarray
+    explicit: np.ndarray
+    volume: np.ndarray
+    weights: DiffusionWeights
+    candidates: np.ndarray | None = None
+
+    @property
+    def loc(self) -> KernelLocation:
+        return KernelLocation(self.own, self.weights)
 
 
 class GapModel:
@@ -318,14 +350,21 @@ class VolumeModel:
     name = "volume"
     implicit_drag = True
 
-    def __init__(self, solver, *, kernel_width: float, kernel: str = "balanced", skin: float | None = None):
+    def __init__(self, solver, *, kernel_width: float, kernel: str = "balanced", skin: float | None = None,
+                 spread: str = "gaussian"):
         """``kernel_width`` [m]: the standard deviation sigma of the Gaussian that spreads each grain's volume
         and force over the cells near it and gathers the fluid at the grain (a few grain radii, so cells may
         be smaller than a grain); the kernel of ``transport.coupling.exchange``, as ``TwoWayCoupling``'s.
         ``kernel``: "balanced" (cell factors that keep a uniform suspension uniform at walls,
         ``exchange.kernel_balance``) or "truncated" (the plain kernel cut at the boundary).
         ``skin`` [m] > 0: how far a grain may move before :meth:`kernel_exchange` lists its candidate cells
-        afresh (``exchange.kernel_candidates``; default ``KERNEL_SKIN`` kernel widths). Time only, not numbers."""
+        afresh (``exchange.kernel_candidates``; default ``KERNEL_SKIN`` kernel widths). Time only, not numbers.
+        ``spread``: ``"gaussian"`` (the above) or ``"diffusion"``: each grain into its cell (the nearest
+        centre), the cell fields smoothed by diffusion for ``T = kernel_width² / 2``, zero flux at every
+        boundary (``transport.coupling.diffusion``; ``kernel`` and ``skin`` are the Gaussian's: a uniform
+        field stays uniform at walls by construction, and there are no candidate lists)."""
+        if spread not in VOLUME_SPREADS:
+            raise ValueError(f"spread = {spread!r} must be one of {VOLUME_SPREADS}")
         if not (np.isfinite(kernel_width) and kernel_width > 0):
             raise ValueError(f"kernel_width = {kernel_width!r} must be a finite number > 0 [m]")
         skin = KERNEL_SKIN * kernel_width if skin is None else skin
@@ -334,11 +373,22 @@ class VolumeModel:
         self.skin = float(skin)
         if kernel not in KERNELS:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
+        if spread == "diffusion" and kernel != "balanced":
+            raise ValueError(f"kernel = {kernel!r} is for spread = 'gaussian' (the diffusion kernel keeps a uniform "
+                             "field uniform at walls by construction)")
         self.solver = solver
         self.cell_volume = solver.mesh.cell_volume
         self.n_cells = solver.mesh.n_cells
         self.kernel_width = float(kernel_width)
         self.kernel = kernel
+        self.spread_kind = spread
+        self.diffusion = None
+        if spread == "diffusion":
+            m = solver.mesh
+            self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
+            # the grains' cells: bins of about a cell (the ring search stops after one or two rings)
+            self._cells = CentreGrid(m.cell_centre, float(np.cbrt(np.mean(m.cell_volume))))
+            return
         self._centres = cKDTree(solver.mesh.cell_centre)
         self._grid = kernel_grid(solver.mesh.cell_centre, self.kernel_width)
         self._factor = (kernel_balance(solver.mesh.cell_centre, self.cell_volume, self.kernel_width,
@@ -348,11 +398,24 @@ class VolumeModel:
         """The kernel matrix of grain centres ``pos`` (n, 3) [m] (a grain a hair outside the cells at a rough
         wall still has a nearest cell centre, its own cell when no centre lies within the kernel's reach)."""
         pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 3)
+        if self.diffusion is not None:
+            if not np.all(np.isfinite(pos)):
+                raise ValueError("position contains NaN or infinite values")
+            own = self._own_cells(pos)
+            return KernelLocation(own, DiffusionWeights(self.diffusion, own))
         return KernelLocation(*kernel_locate(pos, self.cell_volume, self.kernel_width, self._grid,
                                              cell_factor=self._factor))
 
+    def _own_cells(self, x, hint=None):
+        """The nearest cell centre of each grain (``CentreGrid.nearest``; ``hint`` only a shortcut)."""
+        own = np.empty(len(x), np.int64)
+        if len(x):
+            with _threads_for(len(x)):
+                own[:] = self._cells.nearest(x, hint=hint)
+        return own
+
     def kernel_exchange(self, pos, u_p, radius, *, rho_f: float, mu_f: float, floor: float,
-                        candidates: KernelCandidates | None = None) -> KernelExchange:
+                        candidates: KernelCandidates | None = None) -> KernelExchange | DiffusionExchange:
         """Free spheres, fused: the kernel matrix, the void fraction, Di Felice's drag at the kernel means of the
         void fraction and the velocity, and the fluid's implicit and explicit sources, in passes over arrays
         (``transport.coupling._kernel_exchange``). The same numbers, to the bit, as ``locate``, ``spread``,
@@ -366,6 +429,13 @@ class VolumeModel:
         candidates : the last call's ``KernelExchange.candidates`` (or None): the kernel's candidate cells of
             each grain slot, kept while the grain there stays within the model's ``skin`` of where they were
             listed (``exchange.kernel_candidates``). Only a shortcut: the numbers do not depend on it.
+
+        With the diffusion kernel (``spread = "diffusion"``): the grains' cells, the void fraction, Di Felice's
+        drag at ``S alpha`` and ``S U`` at the grain's cell, the sources (one smoothing of ``K`` and ``K u_p``),
+        as a :class:`DiffusionExchange`; ``candidates`` is then the last call's ``DiffusionExchange.candidates``
+        (its grains' cells, a hint of where the grains are: only a shortcut). ``S U`` is taken from the last
+        :meth:`kernel_forces` when the solver's velocity is still the one it smoothed (compared to the bit).
+        The same numbers, to the bit, as the general path through ``DiffusionWeights``.
         """
         if not (0 < floor <= 1):
             raise ValueError(f"floor = {floor!r} must lie in (0, 1]")
@@ -381,6 +451,9 @@ class VolumeModel:
         radius = np.ascontiguousarray(radius, dtype=np.float64).reshape(n)
         if not np.all(radius > 0):
             raise ValueError("radius must be > 0 [m]")
+        if self.diffusion is not None:
+            return self._diffusion_exchange(x, u_p, radius, float(rho_f), float(mu_f), float(floor),
+                                            candidates if isinstance(candidates, np.ndarray) else None)
         cand = kernel_candidates(x, self.kernel_width, self._grid, self.skin, candidates)
         own, start, used, cols, w = _kernel_slots(x, self._grid, self.cell_volume, self.kernel_width, self._factor,
                                                   None, cand)
@@ -397,18 +470,51 @@ class VolumeModel:
             _kx.kernel_source(start, used, cols, w, k, ku, self.cell_volume, parts, implicit, explicit)
         return KernelExchange(own, alpha, k, implicit, explicit, volume, (start, used, cols, w), cand)
 
-    def kernel_forces(self, ex: KernelExchange, u_p, *, rho_f: float, gravity):
+    def _smoothed_velocity(self):
+        """``S U`` of the solver's velocity now, from the last call's if ``U`` is the same to the bit."""
+        u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
+        last = getattr(self, "_su", None)
+        if last is None or last[0].shape != u.shape or not np.array_equal(last[0], u):
+            last = (u.copy(), self.diffusion.smooth(u))
+            self._su = last
+        return last[1]
+
+    def _diffusion_exchange(self, x, u_p, radius, rho_f, mu_f, floor, hint) -> DiffusionExchange:
+        n, kern, vc = len(x), self.diffusion, self.cell_volume
+        own = self._own_cells(x, hint)
+        volume = 4.0 / 3.0 * np.pi * radius ** 3  # numpy's, as the general path's
+        # each operation as the general path does it (Simulation.couple through DiffusionWeights); the smoothing
+        # is column by column and deterministic, so columns together or apart, or S U kept from the last
+        # kernel_forces, give the same bits
+        solid = kern.spread(own, volume)
+        alpha = np.clip(1.0 - solid / vc, floor, 1.0)
+        seen_alpha = kern.smooth(alpha)
+        seen_u = self._smoothed_velocity()
+        k, ku = np.empty(n), np.empty((n, 3))
+        with _threads_for(n):  # rows of one entry, weight 1: W alpha = (S alpha)[own] exactly
+            _kx.kernel_drag(np.arange(n), np.ones(n, np.int64), own, np.ones(n), seen_alpha, seen_u, u_p, radius,
+                            rho_f, mu_f, k, ku)
+        src = kern.spread(own, np.column_stack([k, ku]))
+        return DiffusionExchange(own, alpha, k, src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
+                                 DiffusionWeights(kern, own), own)
+
+    def kernel_forces(self, ex: KernelExchange | DiffusionExchange, u_p, *, rho_f: float, gravity):
         """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force
         on the grains with buoyancy ``-rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²]), as ``exchange, force``;
         ``ex`` from :meth:`kernel_exchange`, ``u_p`` the velocities it was given."""
-        start, used, cols, w = ex.rows
-        n = len(used)
+        u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
+        if isinstance(ex, DiffusionExchange):  # rows of one entry at the grains' cells of the smoothed S U
+            n = len(ex.own)
+            start, used, cols, w = np.arange(n), np.ones(n, np.int64), ex.own, np.ones(n)
+            u = self._smoothed_velocity()
+        else:
+            start, used, cols, w = ex.rows
+            n = len(used)
         u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
         g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)
         exchange, force = np.empty((n, 3)), np.empty((n, 3))
         with _threads_for(n):
-            _kx.kernel_forces(start, used, cols, w, np.ascontiguousarray(self.solver.U, dtype=np.float64), u_p, ex.k,
-                              ex.volume, float(rho_f), g, exchange, force)
+            _kx.kernel_forces(start, used, cols, w, u, u_p, ex.k, ex.volume, float(rho_f), g, exchange, force)
         return exchange, force
 
     def set_momentum_source(self, implicit, explicit) -> None:

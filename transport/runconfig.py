@@ -199,9 +199,12 @@ class FluidConfig:
     flow on the mid-surfaces, default) or ``"volume"`` (3-D volume-averaged flow on the fracture's
     ``geometry.fracture.mesh``: tetrahedra, or layered prisms with hexahedra in the junction); ``lift``:
     Saffman–Mei and Magnus lift and the rotational drag torque on the grains (default false: drag and
-    buoyancy only); ``spread``: how the gap model hands grains to its cells, ``"cell"`` (each into its own
-    mid-surface cell, default) or ``"gaussian"`` (the 3-D model's kernel, 1.5 grain diameters wide, for
-    spreading and gathering alike; the volume model always uses it); ``gap_closure``: the gap model's
+    buoyancy only); ``spread``: how grains are handed to the cells and the fluid back to the grains. Gap
+    model: ``"cell"`` (each into its own mid-surface cell, default) or ``"gaussian"`` (the 3-D model's
+    kernel, 1.5 grain diameters wide, for spreading and gathering alike). Volume model: ``"gaussian"``
+    (its kernel matrix, default) or ``"diffusion"`` (each grain into its cell, the cell fields smoothed by
+    diffusion on the mesh to the same width, ``transport.coupling.diffusion``); read as ``"gaussian"``
+    when the volume model is given the dataclass's default ``"cell"``; ``gap_closure``: the gap model's
     profile across the gap, ``"parabolic"`` (the clean-gap parabola and cubic-law friction, default) or
     ``"brinkman"`` (the Brinkman slot of the grains' drag per unit volume: friction ``(12 μ/b²) φ(λ)``
     and the Brinkman profile, docs/gap_model.md); ``gap_edges``: ``"free_slip"`` (no in-plane viscous
@@ -409,10 +412,10 @@ def _fluid_section(t: _Table) -> FluidConfig:
         raise ValueError(f"give one of {t.key('inlet_velocity')} [m/s] or {t.key('rate')} [m³/s, clean fluid]")
     model = t.choice("model", ("gap", "volume"), "gap")
     lift = t.boolean("lift", False)
-    spread = t.choice("spread", ("cell", "gaussian"), "cell")
-    if spread != "cell" and model != "gap":
-        raise ValueError(f"{t.key('spread')} = {spread!r} is for model = 'gap' (the volume model always spreads "
-                         "with its Gaussian kernel)")
+    spreads = {"gap": ("cell", "gaussian"), "volume": ("gaussian", "diffusion")}[model]
+    spread = t.raw("spread", spreads[0])
+    if spread not in spreads:
+        raise ValueError(f"{t.key('spread')} = {spread!r} must be one of {spreads} for model = {model!r}")
     closure = t.choice("gap_closure", ("parabolic", "brinkman"), "parabolic")
     if closure != "parabolic" and model != "gap":
         raise ValueError(f"{t.key('gap_closure')} = {closure!r} is for model = 'gap' (the volume model resolves "

@@ -89,7 +89,9 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
         # with linear upwind diverged there at the DEM-driven dt); kernel 1.5 grain diameters wide
         solver = FluidSolver(geo.fv_mesh, cfg.fluid.density, cfg.fluid.viscosity, inlet_flow_rate=cfg.clean_rate,
                              outlet_pressure=0.0, n_correctors=4, convection="upwind")
-        fluid = VolumeModel(solver, kernel_width=1.5 * min(cfg.diameters))
+        # spread "diffusion" or the Gaussian ("cell", FluidConfig's default, is the gap model's)
+        fluid = VolumeModel(solver, kernel_width=1.5 * min(cfg.diameters),
+                            spread="diffusion" if cfg.fluid.spread == "diffusion" else "gaussian")
     else:
         from .fluid_models import GapModel
 

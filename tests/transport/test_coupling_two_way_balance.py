@@ -45,21 +45,23 @@ def mesh():
     return box()
 
 
-def coupled(mesh, split, model, n_sub=10):
+def coupled(mesh, split, model, n_sub=10, spread="gaussian"):
     s = FluidSolver(mesh, 1000.0, 1e-3, inlet_velocity=0.02)
     s.solve_steady()
     rng = np.random.default_rng(1)
     pos = rng.uniform(1.5e-3, 4.5e-3, (8, 3))
     mat = Material(density=2650.0, young=1e3, poisson=0.3, restitution=0.5)  # no contacts: sets the DEM dt limit
     dem = DEM(pos, np.zeros((8, 3)), np.zeros((8, 3)), np.full(8, 1e-4), mat, None, 1e-4, gravity=(0.0, 0.0, 0.0))
-    return TwoWayCoupling(dem, s, kernel_width=1e-3, n_sub=n_sub, model=model, split=split), s, dem
+    return TwoWayCoupling(dem, s, kernel_width=1e-3, n_sub=n_sub, model=model, split=split, spread=spread), s, dem
 
 
+@pytest.mark.parametrize("spread", ["gaussian", "diffusion"])
 @pytest.mark.parametrize("split", ["explicit", "implicit"])
-def test_grain_impulse_is_minus_the_fluid_source_integral(mesh, split):
-    # drag + Saffman + Magnus; the pressure-gradient force (model A: not exchanged) is off here
+def test_grain_impulse_is_minus_the_fluid_source_integral(mesh, split, spread):
+    # drag + Saffman + Magnus; the pressure-gradient force (model A: not exchanged) is off here. The diffusion
+    # kernel (coupling.diffusion) gathers with W = P S and spreads with M S M^-1 P^T = W^T: the same balance
     model = ForceModel(drag="di_felice", pressure_gradient=False)
-    c, s, dem = coupled(mesh, split, model)
+    c, s, dem = coupled(mesh, split, model, spread=spread)
     c.step()
     grains = (dem.mass[:, None] * dem.vel).sum(axis=0)       # momentum received from rest [kg m/s]
     V = s.mesh.cell_volume
@@ -194,6 +196,10 @@ def test_bad_input_is_named(mesh, bad, match):
         TwoWayCoupling(dem, s, **kw)
     with pytest.raises(ValueError, match="sigma"):
         kernel_weights(np.zeros((1, 3)), mesh.cell_centre, mesh.cell_volume, -1.0, [0])
+    with pytest.raises(ValueError, match="spread = 'wide'"):
+        TwoWayCoupling(dem, s, kernel_width=1e-3, n_sub=1, spread="wide")
+    with pytest.raises(ValueError, match="kernel = 'truncated' is for spread = 'gaussian'"):
+        TwoWayCoupling(dem, s, kernel_width=1e-3, n_sub=1, spread="diffusion", kernel="truncated")
     with pytest.raises(ValueError, match="floor"):
         void_fraction(kernel_weights(np.zeros((1, 3)), mesh.cell_centre, mesh.cell_volume, 1e-3, [0]), [1e-10],
                       mesh.cell_volume, floor=0.0)

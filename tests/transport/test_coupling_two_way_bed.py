@@ -25,6 +25,12 @@ Expected, two ways:
    every grain in the measured slabs gathers some of the open fluid beyond the bed (0.42 against the
    cells' 0.395 at 1.5 mm inside the window). Pinned, not a tolerance, so that a change shows.
 
+The diffusion kernel (``spread="diffusion"``, ``coupling.diffusion``: each grain into its nearest cell, the
+cell fields smoothed by 14 explicit sweeps to the same sigma, zero flux at the walls) through the same
+path: 24 mm bed Ergun -2.0 %, Di Felice -2.9 % against the mean-alpha law (met), +0.8 % / +1.1 % against the
+cell-resolved law; cell alpha std 0.018 (the Gaussian's 0.016: the grain sits at its cell's centre, a
+displacement of up to half a cell); 12 mm bed -9.2 % / -12.7 % (the Gaussian's -8.3 / -11.6 %), pinned.
+
 Ratio Di Felice / Ergun in the 24 mm bed: measured 0.987; the laws at its alpha = 0.387, Re_p = 0.1: 0.994.
 Darcy permeability ``mu U / (-dp/dx)`` = 1.05e-9 m², against Kozeny–Carman ``d² alpha³ / (180 (1 - alpha)²)``
 = 8.57e-10 m² (x 1.22: Ergun's viscous term is Kozeny–Carman with 150 for 180, a permeability 1.2 times
@@ -91,3 +97,26 @@ def test_di_felice_over_ergun_and_permeability(beds):
     assert f["expected"] / e["expected"] == pytest.approx(0.994, abs=0.002)
     assert e["permeability"] == pytest.approx(1.047e-9, rel=0.01)
     assert e["permeability"] / e["kozeny_carman"] == pytest.approx(1.222, abs=0.02)
+
+
+@pytest.fixture(scope="module")
+def diffusion_beds(packs):
+    return {(law, depth): fixed_bed(law, positions=packs[depth], spread="diffusion") for law in ("ergun", "di_felice")
+            for depth in packs}
+
+
+@pytest.mark.parametrize("law", ["ergun", "di_felice"])
+def test_diffusion_kernel_bed_meets_the_mean_alpha_law(diffusion_beds, law):
+    r = diffusion_beds[law, 24]
+    assert r["alpha"] == pytest.approx(0.387, abs=0.005)
+    assert r["alpha_std"] < 0.02
+    assert abs(r["gradient"] / r["expected"] - 1) < 0.03, r
+    assert abs(r["gradient"] / r["expected_slabs"] - 1) < 0.03, r
+
+
+@pytest.mark.parametrize("law, low", [("ergun", -0.092), ("di_felice", -0.127)])
+def test_diffusion_kernel_short_bed_gathers_the_open_ends(diffusion_beds, law, low):
+    # measured, pinned as for the Gaussian: the short bed's slabs gather the open ends
+    r = diffusion_beds[law, 12]
+    assert abs(r["gradient"] / r["expected_slabs"] - 1) < 0.03, r
+    assert r["gradient"] / r["expected"] - 1 == pytest.approx(low, abs=0.01)

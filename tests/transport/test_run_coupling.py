@@ -23,9 +23,10 @@ from transport.runner import build_simulation
 CONFIG = Path(__file__).parent / "data" / "tiny_run.toml"
 
 
-def config(tmp_path, name, *, model="gap", lift=False, walls=None):
+def config(tmp_path, name, *, model="gap", lift=False, walls=None, spread=None):
+    extra = "" if spread is None else f'\nspread = "{spread}"'
     text = CONFIG.read_text().replace('inlet_velocity = "0.3 m/s"',
-                                      f'inlet_velocity = "0.3 m/s"\nmodel = "{model}"\nlift = {str(lift).lower()}')
+                                      f'inlet_velocity = "0.3 m/s"\nmodel = "{model}"\nlift = {str(lift).lower()}{extra}')
     if walls == "planar":
         text = text.replace('walls = "gaussian"\ncorr_length = "2 mm"\n', 'walls = "planar"\n')
     path = tmp_path / f"{name}.toml"
@@ -38,10 +39,13 @@ def volume_geometry(tmp_path_factory):
     return _geometry(config(tmp_path_factory.mktemp("geo"), "volume", model="volume"))
 
 
+@pytest.mark.parametrize("spread", ["gaussian", "diffusion"])
 @pytest.mark.parametrize("lift", [False, True])
-def test_volume_run_grain_impulse_is_minus_the_fluid_source_impulse(volume_geometry, tmp_path, lift):
-    sim = build_simulation(config(tmp_path, "volume", model="volume", lift=lift), volume_geometry)
-    assert sim.fluid.implicit_drag
+def test_volume_run_grain_impulse_is_minus_the_fluid_source_impulse(volume_geometry, tmp_path, lift, spread):
+    # spread "diffusion": W = P S (coupling.diffusion), the spread M S M^-1 P^T its transpose, so the same
+    # balance holds to rounding (free spheres without lift take the fused path, with lift the general one)
+    sim = build_simulation(config(tmp_path, "volume", model="volume", lift=lift, spread=spread), volume_geometry)
+    assert sim.fluid.implicit_drag and sim.fluid.spread_kind == spread
     while sim.dem.n_grains < 5:
         sim.step()
     # one coupling step, as Simulation.step does it (without the DEM run, outlets and injection, which
@@ -282,6 +286,65 @@ def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, 
     for a, b, c in zip(general, *fused):
         assert np.array_equal(a, b) and np.array_equal(b, c)
     assert general[0].min() < 1.0 and general[1].max() > 0 and np.abs(general[-1]).max() > 0
+
+
+def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
+    # spread = "diffusion": VolumeModel.kernel_exchange / kernel_forces (the grains' cells, deposits, sweeps, the
+    # drag at S alpha and S U) against Simulation.couple's general path through DiffusionWeights (locate, spread,
+    # gather, velocity_at, drag_coefficients, momentum_split), to the bit, at one thread and at two; the fused
+    # runs with a hint of the cells (the last call's) and without, and with S U taken from the last call
+    sim = build_simulation(config(tmp_path, "fusedd", model="volume", spread="diffusion"), volume_geometry)
+    s = sim.fluid.solver
+    rng = np.random.default_rng(7)
+    n = 3000
+    centre = s.mesh.cell_centre
+    pos = centre[rng.integers(0, len(centre), n)] + rng.normal(0, 0.3e-3, (n, 3))
+    sim.dem.insert_spheres(pos, rng.normal(0, 0.05, (n, 3)), np.zeros((n, 3)), rng.uniform(0.25e-3, 0.35e-3, n))
+    assert sim._fused() and sim.dem.n == n
+    u0 = 0.3 * rng.uniform(0.5, 1.5, s.U.shape)
+    u1 = u0 + rng.normal(0, 0.02, s.U.shape)
+
+    def once(fused):
+        sim._fused = lambda: fused
+        s.U = u0.copy()
+        sim.couple()
+        loc = sim._held["kernel"].loc if fused else sim._held["loc"]
+        k = sim._held["kernel"].k if fused else sim._held["k"]
+        numbers = (s.alpha.copy(), s.source_implicit.copy(), s.source_explicit.copy(), k.copy(), loc.cell.copy())
+        s.U = u1.copy()
+        sim.apply_fluid_forces()
+        return numbers + (sim.dem.fext.copy(), sim.last_exchange.copy())
+
+    import numba
+
+    general = once(False)
+    fused = []
+    for threads, hint in ((1, None), (min(2, numba.config.NUMBA_NUM_THREADS), "kept"), (1, "wrong")):
+        numba.set_num_threads(threads)
+        if hint is None:
+            sim._candidates = None
+        elif hint == "wrong":
+            sim._candidates = rng.integers(-2, len(centre) + 2, n)
+        try:
+            fused.append(once(True))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    del sim._fused
+    for a, *b in zip(general, *fused):
+        assert all(np.array_equal(a, x) for x in b)
+    assert general[0].min() < 1.0 and general[1].max() > 0 and np.abs(general[-1]).max() > 0
+    # the cells are the nearest centres (brute force)
+    own = np.argmin(((sim.dem.pos[:, None, :] - centre[None]) ** 2).sum(axis=2), axis=1)
+    assert np.array_equal(general[4], own)
+
+
+def test_volume_spread_is_validated(tmp_path):
+    # [fluid] spread: "gaussian" (default) or "diffusion" for the volume model, "cell" or "gaussian" for the gap model
+    assert config(tmp_path, "d", model="volume").fluid.spread == "gaussian"
+    assert config(tmp_path, "d", model="volume", spread="diffusion").fluid.spread == "diffusion"
+    for model, bad in (("volume", "cell"), ("volume", "wide"), ("gap", "diffusion")):
+        with pytest.raises(ValueError, match=f"fluid.spread = '{bad}' must be one of .* for model = '{model}'"):
+            config(tmp_path, "bad", model=model, spread=bad)
 
 
 def test_locate_hint_is_only_a_shortcut(tmp_path):

@@ -32,12 +32,56 @@ class CentreGrid:
         self.start = np.searchsorted(key[self.order], np.arange(int(np.prod(self.dims)) + 1)).astype(np.int64)
         self.binned = np.ascontiguousarray(c[self.order])  # the centres in bin order, for scans bin by bin
 
-    def nearest(self, points) -> np.ndarray:
-        """Index (n,) int64 of the nearest centre of each point (n, 3)."""
+    def nearest(self, points, *, hint=None) -> np.ndarray:
+        """Index (n,) int64 of the nearest centre of each point (n, 3).
+
+        ``hint``: optional (n,) int, a guess of each point's centre (last step's; -1, out of range or missing:
+        none). Only a shortcut, the result is the nearest centre whatever the hint: a point within ``R_m`` of
+        its hint ``m`` (the distance from centre m to its ``HINT_NEIGHBOURS``-th nearest centre) has its
+        nearest centre among those within ``2 R_m`` of ``x_m`` (triangle inequality), searched by their
+        distance from ``x_m`` until none left can be nearer; any other point by the ring search."""
         p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
         out = np.empty(len(p), np.int64)
-        _nearest(p, self.centres, self.lo, self.h, self.dims, self.start, self.order, out)
+        if hint is None:
+            _nearest(p, self.centres, self.lo, self.h, self.dims, self.start, self.order, out)
+            return out
+        n, k = len(p), len(self.centres)
+        h = np.full(n, -1, np.int64)
+        hint = np.asarray(hint, dtype=np.int64).reshape(-1)[:n]
+        h[:len(hint)] = np.where((hint >= 0) & (hint < k), hint, -1)
+        r2, ns, near, near_r, near_c = self._hints()
+        _nearest_hinted(p, h, self.centres, r2, ns, near, near_r, near_c, self.lo, self.h, self.dims, self.start,
+                        self.order, out)
         return out
+
+    def _hints(self):
+        """``(r2, near_start, near, near_r, near_c)``: each centre's ball ``R_m²`` (shrunk a hair) and the centres
+        within ``2 R_m`` of it (CSR), sorted by their distance ``near_r`` from it (then by index), with their
+        coordinates ``near_c`` in the same order (read in turn: a few cache lines a query)."""
+        if getattr(self, "_hint_lists", None) is None:
+            from scipy.spatial import cKDTree
+
+            c = self.centres
+            tree = cKDTree(c)
+            kk = min(HINT_NEIGHBOURS + 1, len(c))
+            dist = tree.query(c, k=kk)[0].reshape(len(c), kk)
+            r = dist[:, -1]
+            lists = tree.query_ball_point(c, 2.0 * r * (1.0 + 1e-9))
+            start = np.zeros(len(c) + 1, np.int64)
+            np.cumsum([len(v) for v in lists], out=start[1:])
+            near = np.empty(start[-1], np.int64)
+            near_r = np.empty(start[-1])
+            for m, v in enumerate(lists):
+                v = np.asarray(v, np.int64)
+                d = np.sqrt(((c[v] - c[m]) ** 2).sum(axis=1))
+                o = np.lexsort((v, d))
+                near[start[m]:start[m + 1]], near_r[start[m]:start[m + 1]] = v[o], d[o]
+            self._hint_lists = ((r * (1.0 - 1e-9)) ** 2, start, near, near_r, np.ascontiguousarray(c[near]))
+        return self._hint_lists
+
+
+HINT_NEIGHBOURS = 8
+"""The hinted search's ball about a centre: out to its 8th nearest centre (a time choice only)."""
 
 
 def _bin_keys(c, lo, h, dims):
@@ -72,6 +116,57 @@ def _ring_nearest(x, y, z, c, lo, h, dims, start, order):
         if arg >= 0 and best <= (r * h) ** 2:
             break
     return arg
+
+
+@njit(cache=True)
+def _near_hint(x, y, z, m, c, gap2, near_start, near):
+    """The nearest centre if the point lies within the hint ``m``'s ball of radius ``g_m``, else -1."""
+    if m < 0:
+        return -1
+    d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
+    if d0 < 0.25 * gap2[m]:
+        return m
+    if d0 >= gap2[m]:
+        return -1
+    best, arg = math.inf, -1
+    for s in range(near_start[m], near_start[m + 1]):
+        j = near[s]
+        d = (x - c[j, 0]) ** 2 + (y - c[j, 1]) ** 2 + (z - c[j, 2]) ** 2
+        if d < best or (d == best and j < arg):
+            best, arg = d, j
+    return arg
+
+
+@njit(cache=True)
+def _sorted_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c):
+    """The nearest centre if the point lies within ``R_m`` of its hint ``m``, else -1 (``CentreGrid.nearest``):
+    the centres within ``2 R_m`` of ``x_m`` in order of their distance ``r_j`` from it, until ``r_j`` exceeds
+    ``|x - x_m| + best`` (none farther can be nearer than the best found; a margin of 1e-9 for rounding)."""
+    if m < 0:
+        return -1
+    d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
+    if d0 >= r2[m]:
+        return -1
+    s0 = math.sqrt(d0)
+    best, arg, reach = math.inf, -1, math.inf
+    for s in range(near_start[m], near_start[m + 1]):
+        if near_r[s] > reach:
+            break
+        d = (x - near_c[s, 0]) ** 2 + (y - near_c[s, 1]) ** 2 + (z - near_c[s, 2]) ** 2
+        if d < best or (d == best and near[s] < arg):
+            best, arg = d, near[s]
+            reach = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
+    return arg
+
+
+@njit(parallel=True, cache=True)
+def _nearest_hinted(p, hint, c, r2, near_start, near, near_r, near_c, lo, h, dims, start, order, out):
+    """:func:`_nearest` with a guess ``hint[q]`` of each point's centre (-1: none), tried first
+    (:func:`_sorted_hint`): the same centres."""
+    for q in prange(p.shape[0]):
+        x, y, z = p[q, 0], p[q, 1], p[q, 2]
+        m = _sorted_hint(x, y, z, hint[q], c, r2, near_start, near, near_r, near_c)
+        out[q] = m if m >= 0 else _ring_nearest(x, y, z, c, lo, h, dims, start, order)
 
 
 @njit(parallel=True, cache=True)

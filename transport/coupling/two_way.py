@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial import cKDTree
 
+from .centres import CentreGrid
+from .diffusion import DiffusionKernel, DiffusionWeights
 from .exchange import KERNELS, kernel_balance, kernel_grid, kernel_locate, momentum_split, void_fraction
 from .forces import ForceModel, sphere_fluid_forces
 
@@ -55,11 +57,14 @@ class TwoWayCoupling:
         validate the force coupling alone)
     kernel : "balanced" (default: cell factors that keep a uniform suspension uniform at walls,
         ``exchange.kernel_balance``) or "truncated" (the plain kernel cut at the boundary)
+    spread : "gaussian" (default: the kernel matrix of ``exchange``) or "diffusion" (each grain into its
+        nearest cell, the cell fields smoothed by diffusion to the same sigma, ``coupling.diffusion``;
+        ``kernel`` must then be "balanced", the diffusion kernel being uniform at walls by construction)
     """
 
     def __init__(self, dem, solver, *, kernel_width: float, n_sub: int, model: ForceModel | None = None,
                  split: str = "implicit", min_void_fraction: float = 0.2, frozen: bool = False,
-                 displace: bool = True, kernel: str = "balanced"):
+                 displace: bool = True, kernel: str = "balanced", spread: str = "gaussian"):
         if not (np.isfinite(kernel_width) and kernel_width > 0):
             raise ValueError(f"kernel_width = {kernel_width!r} must be a finite number > 0 [m]")
         if int(n_sub) != n_sub or n_sub < 1:
@@ -70,6 +75,10 @@ class TwoWayCoupling:
             raise ValueError(f"min_void_fraction = {min_void_fraction!r} must lie in (0, 1]")
         if kernel not in KERNELS:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
+        if spread not in ("gaussian", "diffusion"):
+            raise ValueError(f"spread = {spread!r} must be one of ('gaussian', 'diffusion')")
+        if spread == "diffusion" and kernel != "balanced":
+            raise ValueError(f"kernel = {kernel!r} is for spread = 'gaussian'")
         if len(dem.bmass):
             raise ValueError(f"the DEM holds {len(dem.bmass)} clumps; TwoWayCoupling couples free spheres only")
         self.model = ForceModel() if model is None else model
@@ -83,11 +92,17 @@ class TwoWayCoupling:
         self.frozen = bool(frozen)
         self.displace = bool(displace)
         m = solver.mesh
-        self._tree = cKDTree(m.cell_centre)
-        self._grid = kernel_grid(m.cell_centre, self.sigma)
         self.kernel = kernel
-        self._factor = (kernel_balance(m.cell_centre, m.cell_volume, self.sigma, cell_tree=self._tree)
-                        if kernel == "balanced" else None)
+        self.spread = spread
+        self.diffusion = None
+        if spread == "diffusion":
+            self.diffusion = DiffusionKernel.from_mesh(m, self.sigma)
+            self._cells = CentreGrid(m.cell_centre, float(np.cbrt(np.mean(m.cell_volume))))
+        else:
+            self._tree = cKDTree(m.cell_centre)
+            self._grid = kernel_grid(m.cell_centre, self.sigma)
+            self._factor = (kernel_balance(m.cell_centre, m.cell_volume, self.sigma, cell_tree=self._tree)
+                            if kernel == "balanced" else None)
         self.last_balance = None
         self.time = 0.0
 
@@ -106,9 +121,11 @@ class TwoWayCoupling:
         return self.n_sub * self.dem.dt
 
     def weights(self):
-        """The kernel matrix of the grains' current positions."""
+        """The kernel matrix of the grains' current positions (a ``DiffusionWeights`` with the diffusion kernel)."""
         m = self.solver.mesh
         pos = self.dem.pos
+        if self.diffusion is not None:
+            return DiffusionWeights(self.diffusion, self._cells.nearest(pos))
         return kernel_locate(pos, m.cell_volume, self.sigma, self._grid, cell_factor=self._factor)[1]
 
     def _gathered(self, W):

@@ -168,12 +168,13 @@ def di_felice_gradient(alpha, d, u_sup, rho_f, mu):
 
 def fixed_bed(law: str = "ergun", *, seed: int = 0, width: float = 8e-3, bed: float = 12e-3, d: float = 1e-3,
               h: float = 1e-3, sigma: float = 1.5e-3, u_sup: float = 1e-4, steps: int = 12,
-              positions=None, kernel: str = "balanced") -> dict:
+              positions=None, kernel: str = "balanced", spread: str = "gaussian") -> dict:
     """Water (1000 kg/m³, 1e-3 Pa s) at superficial ``u_sup`` through a frozen pack (``frozen_pack``) in
     ``bed_channel``; the full coupled path (kernel void fraction, implicit drag, PISO) run to its steady
     state. Measured: ``-dp/dx`` between the cross-sections 3 sigma inside the bed's ends (area means of
     the cell pressure), ``alpha`` the mean of the cell void fraction between them. Expected: the law's
-    fixed-bed gradient at that alpha. ``kernel``: TwoWayCoupling's ("balanced" or "truncated")."""
+    fixed-bed gradient at that alpha. ``kernel``, ``spread``: TwoWayCoupling's ("balanced" or "truncated";
+    "gaussian" or "diffusion")."""
     rho_f, mu = 1000.0, 1e-3
     x0 = 4 * sigma
     pos = frozen_pack(width, bed, d, seed=seed, x0=x0) if positions is None else np.asarray(positions, float)
@@ -188,7 +189,7 @@ def fixed_bed(law: str = "ergun", *, seed: int = 0, width: float = 8e-3, bed: fl
     # frozen: the DEM never steps; the fluid step is n_sub DEM steps, 0.05 s (viscous number 0.05; the
     # drag relaxation time rho alpha / beta ~ 3 ms, so a dozen steps reach the steady state)
     c = TwoWayCoupling(dem, solver, kernel_width=sigma, n_sub=500, model=model, split="implicit", frozen=True,
-                       kernel=kernel)
+                       kernel=kernel, spread=spread)
     c.start()
     for _ in range(steps):
         c.step()

@@ -27,28 +27,7 @@ import math
 from numba import njit, prange
 
 from ..coupling.drag import k_di_felice
-from ..coupling.centres import _ring_nearest
-
-
-
-
-@njit(cache=True)
-def _near_hint(x, y, z, m, c, gap2, near_start, near):
-    """The nearest centre if the point lies within the hint ``m``'s ball of radius ``g_m``, else -1."""
-    if m < 0:
-        return -1
-    d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
-    if d0 < 0.25 * gap2[m]:
-        return m
-    if d0 >= gap2[m]:
-        return -1
-    best, arg = math.inf, -1
-    for s in range(near_start[m], near_start[m + 1]):
-        j = near[s]
-        d = (x - c[j, 0]) ** 2 + (y - c[j, 1]) ** 2 + (z - c[j, 2]) ** 2
-        if d < best or (d == best and j < arg):
-            best, arg = d, j
-    return arg
+from ..coupling.centres import _near_hint, _ring_nearest
 
 
 @njit(parallel=True, cache=True)

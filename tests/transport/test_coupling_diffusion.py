@@ -1,0 +1,159 @@
+"""The diffusion kernel (``transport.coupling.diffusion``): conservation, shape, adjointness, bad input.
+
+Each grain goes into its cell; the cell field is smoothed by ``m`` explicit sweeps ``S_1 = I - delta M^-1 A``
+(``A`` the two-point-flux Laplacian of the internal faces, ``M = diag(V)``), ``m delta = T = sigma² / 2``.
+"""
+
+import math
+
+import numpy as np
+import pytest
+
+from transport.coupling.diffusion import SAFETY, DiffusionKernel, DiffusionWeights
+from transport.fluid.blocks import hex_grid_mesh
+
+
+def box_mesh(n, h):
+    xs = np.linspace(0.0, n * h, n + 1)
+    return hex_grid_mesh(xs, xs, xs, lambda c, nrm: np.full(len(c), "wall", dtype=object),
+                         require_inlet_outlet=False)
+
+
+def box_kernel(n, h, sigma):
+    """The kernel of an n³ box of cubes h by its arrays (no FVMesh: a 51³ box builds in milliseconds): cell
+    ``(i, j, k)`` is ``(i n + j) n + k``, a face between each pair of neighbours, weight ``h² / h = h``."""
+    idx = np.arange(n**3).reshape(n, n, n)
+    pairs = [(idx[:-1].ravel(), idx[1:].ravel()), (idx[:, :-1].ravel(), idx[:, 1:].ravel()),
+             (idx[:, :, :-1].ravel(), idx[:, :, 1:].ravel())]
+    own = np.concatenate([p[0] for p in pairs])
+    nb = np.concatenate([p[1] for p in pairs])
+    return DiffusionKernel(np.full(n**3, h**3), own, nb, np.full(len(own), h), sigma), idx
+
+
+def test_sweeps_and_bound_on_a_uniform_box():
+    # cubes h: an interior cell has six faces of weight h, so delta_+ = h³ / (6 h) = h² / 6; T = sigma² / 2,
+    # m = ceil(T / (SAFETY delta_+)) = ceil(6 sigma² / h²) at SAFETY 1/2; the face weights from the mesh agree
+    h, sigma = 1e-3, 1.5e-3
+    k = DiffusionKernel.from_mesh(box_mesh(6, h), sigma)
+    assert SAFETY == 0.5
+    assert k.bound == pytest.approx(h * h / 6, rel=1e-12)
+    assert k.n_sweeps == math.ceil(6 * sigma**2 / h**2) == 14  # 13.5 -> 14
+    assert k.step * k.n_sweeps == pytest.approx(sigma**2 / 2, rel=1e-15)
+    assert k.step <= SAFETY * k.bound
+    a, _ = box_kernel(6, h, sigma)
+    assert a.n_sweeps == k.n_sweeps and a.bound == pytest.approx(k.bound, rel=1e-12)
+
+
+def test_point_deposit_has_second_moment_sigma_squared_and_is_near_the_gaussian():
+    # A sweep on cubes h convolves the field with the 7-point stencil (centre 1 - 6 lam, each neighbour lam,
+    # lam = delta / h²): mass 1, mean 0, second moment 2 lam h² = 2 delta per axis. Variances add under
+    # convolution, so m sweeps give 2 m delta = 2 T = sigma² exactly, while the deposit's support (m cells
+    # each way) stays off the walls, which it does here (51 cells, the source in the middle, m = 24,
+    # lam = (sigma² / 2) / (24 h²) = 1/12, half the positivity bound 1/6):
+    # rounding only, 1e-13. Mixed moments vanish (<xy> = 0) and odd ones too by symmetry.
+    h, sigma, n = 0.5e-3, 1e-3, 51
+    kern, idx = box_kernel(n, h, sigma)
+    m = kern.n_sweeps
+    assert m == 24 and m < n // 2
+    c = idx[n // 2, n // 2, n // 2]
+    q = kern.spread(np.array([c]), np.array([1.0]))
+    assert q.sum() == pytest.approx(1.0, abs=1e-14)
+    assert q.min() >= 0.0  # delta under the positivity bound: a non-negative kernel
+    g = (np.arange(n) - n // 2) * h
+    x, y, z = np.meshgrid(g, g, g, indexing="ij")
+    x, y, z = x.ravel(), y.ravel(), z.ravel()
+    for a in (x, y, z):
+        assert np.sum(q * a * a) / sigma**2 == pytest.approx(1.0, abs=1e-13)
+        assert abs(np.sum(q * a)) < 1e-15 * h
+    assert abs(np.sum(q * x * y)) < 1e-14 * sigma**2
+    # against the Gaussian of width sigma sampled at the cell centres (normalised over them): the L1
+    # difference sum |q - G| is 0.0277 (measured; the discrete kernel is the m-fold power of the stencil,
+    # a Gaussian as m -> infinity, and it has no mass past m cells)
+    gauss = np.exp(-0.5 * (x * x + y * y + z * z) / sigma**2)
+    gauss /= gauss.sum()
+    l1 = np.abs(q - gauss).sum()
+    assert l1 == pytest.approx(0.028, abs=0.003)
+
+
+def test_spread_conserves_gather_is_its_transpose_and_uniform_stays_uniform():
+    mesh = box_mesh(8, 1e-3)
+    kern = DiffusionKernel.from_mesh(mesh, 1.5e-3)  # reaches the walls: zero flux keeps the sums
+    rng = np.random.default_rng(4)
+    cell = rng.integers(0, mesh.n_cells, 300)
+    v = rng.normal(size=(300, 3))
+    s = kern.spread(cell, v)
+    assert np.abs(s.sum(axis=0) - v.sum(axis=0)).max() <= 1e-13 * np.abs(v).sum()
+    # gather W = P S, spread W.T = M S M^-1 P^T: <W phi, v> = <phi, W.T v> (M-self-adjointness of S)
+    W = DiffusionWeights(kern, cell)
+    phi = rng.normal(size=mesh.n_cells)
+    lhs, rhs = (W @ phi) @ v[:, 0], phi @ (W.T @ v[:, 0])
+    assert lhs == pytest.approx(rhs, rel=1e-13)
+    dense = W.toarray()
+    assert np.allclose(dense.sum(axis=1), 1.0, rtol=0, atol=1e-14)  # S 1 = 1: rows sum to 1
+    assert dense.min() >= 0.0
+    assert np.allclose(dense @ phi, W @ phi, rtol=0, atol=1e-13)
+    # a uniform field is a fixed point of every sweep, to the bit (the difference form), walls included
+    assert np.array_equal(kern.smooth(np.full(mesh.n_cells, 0.37)), np.full(mesh.n_cells, 0.37))
+    # columns are smoothed alike together or apart, to the bit (what the fused path relies on)
+    f = rng.normal(size=(mesh.n_cells, 5))
+    apart = np.column_stack([kern.smooth(f[:, j]) for j in range(5)])
+    assert np.array_equal(kern.smooth(f), apart) and np.array_equal(kern.smooth(f[:, 1:4]), apart[:, 1:4])
+
+
+def test_void_fraction_stays_in_floor_one():
+    # a dense heap of grains in a few cells: the spread solid fraction exceeds 1 there and is floored; the
+    # kernel is non-negative, so no cell gets negative solid (alpha > 1) anywhere
+    from transport.coupling.exchange import void_fraction
+
+    mesh = box_mesh(8, 1e-3)
+    kern = DiffusionKernel.from_mesh(mesh, 0.6e-3)
+    rng = np.random.default_rng(2)
+    cell = np.concatenate([np.full(400, 0), rng.integers(0, mesh.n_cells, 200)])
+    vol = np.full(len(cell), 0.5e-9)
+    alpha = void_fraction(DiffusionWeights(kern, cell), vol, mesh.cell_volume, floor=0.35)
+    assert alpha.min() == 0.35 and alpha.max() <= 1.0
+    assert kern.spread(cell, vol).sum() == pytest.approx(vol.sum(), rel=1e-13)  # before the floor: all kept
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    import numba
+
+    mesh = box_mesh(12, 1e-3)  # 1728 cells: above SERIAL_BELOW, the sweeps run in parallel
+    kern = DiffusionKernel.from_mesh(mesh, 1.5e-3)
+    rng = np.random.default_rng(8)
+    cell, v = rng.integers(0, mesh.n_cells, 3000), rng.normal(size=(3000, 4))
+    out = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        try:
+            out.append(kern.spread(cell, v))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(out[0], out[1])
+
+
+@pytest.mark.parametrize("bad, match", [(dict(sigma=0.0), "sigma = 0.0"), (dict(sigma=float("nan")), "sigma = nan"),
+                                        (dict(weight=-1.0), "weight"), (dict(volume=0.0), "cell_volume")])
+def test_bad_input_is_named(bad, match):
+    kw = dict(sigma=1e-3, weight=1e-3, volume=1e-9) | bad
+    with pytest.raises(ValueError, match=match):
+        DiffusionKernel(np.full(2, kw["volume"]), [0], [1], [kw["weight"]], kw["sigma"])
+    kern = DiffusionKernel(np.full(2, 1e-9), [0], [1], [1e-3], 1e-3)
+    with pytest.raises(ValueError, match="shape"):
+        kern.smooth(np.zeros(3))
+    with pytest.raises(ValueError, match="values"):
+        kern.spread(np.array([0, 1]), np.zeros(3))
+
+
+def test_volume_model_names_a_bad_spread():
+    from transport.coupling.verify_two_way import bed_channel
+    from transport.fluid import FluidSolver
+    from transport.fluid_models import VolumeModel
+
+    s = FluidSolver(bed_channel(3e-3, 3e-3, 1e-3), 1000.0, 1e-3, inlet_velocity=0.01)
+    with pytest.raises(ValueError, match="spread = 'wide' must be one of"):
+        VolumeModel(s, kernel_width=1e-3, spread="wide")
+    with pytest.raises(ValueError, match="kernel = 'truncated' is for spread = 'gaussian'"):
+        VolumeModel(s, kernel_width=1e-3, spread="diffusion", kernel="truncated")
+    with pytest.raises(ValueError, match="kernel_width = -1.0"):
+        VolumeModel(s, kernel_width=-1.0, spread="diffusion")

@@ -1,0 +1,73 @@
+"""The diffusion kernel's passes over cells and grains (numba; only ``@njit`` code; wrapper: ``diffusion.py``).
+
+- :func:`deposit`: per-cell sums of per-grain values, each into its grain's cell, in grain order from 0
+  (``np.bincount``'s order), serial: the same bits at any thread count.
+- :func:`smooth`: ``n_sweeps`` explicit diffusion sweeps of a cell field (k, m), column by column::
+
+      phi'_c = phi_c - sum_j coef_j (phi_c - phi_{N_j})       (j over the internal faces of cell c, in
+                                                               face order; coef_j = delta w_f / V_c)
+
+  each sweep a parallel pass over cells writing only its own cell from the last sweep's field (two
+  buffers): one writer per cell, the same order of the sums, so the same bits at any thread count. The
+  difference form keeps a uniform field uniform to the bit (``phi_c - phi_N = 0`` exactly).
+"""
+
+from __future__ import annotations
+
+from numba import njit, prange
+
+
+@njit(cache=True)
+def deposit(cell, values, out):
+    """``out`` (k, m) <- zeros, then ``out[cell[p]] += values[p]`` for each grain ``p`` in turn."""
+    k, m = out.shape
+    for c in range(k):
+        for j in range(m):
+            out[c, j] = 0.0
+    for p in range(cell.shape[0]):
+        c = cell[p]
+        for j in range(m):
+            out[c, j] += values[p, j]
+
+
+@njit(parallel=True, cache=True)
+def _sweep(src, nb_start, nb_cell, nb_coef, dst):
+    """One sweep ``src -> dst`` (k, m): columns four at a time in scalars (four independent chains of sums),
+    then one at a time; each column's arithmetic is the same either way (its own sum, in face order)."""
+    k, m = src.shape
+    for c in prange(k):
+        a, b = nb_start[c], nb_start[c + 1]
+        j = 0
+        while j + 4 <= m:
+            v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
+            s0, s1, s2, s3 = v0, v1, v2, v3
+            for e in range(a, b):
+                n = nb_cell[e]
+                w = nb_coef[e]
+                s0 -= w * (v0 - src[n, j])
+                s1 -= w * (v1 - src[n, j + 1])
+                s2 -= w * (v2 - src[n, j + 2])
+                s3 -= w * (v3 - src[n, j + 3])
+            dst[c, j], dst[c, j + 1], dst[c, j + 2], dst[c, j + 3] = s0, s1, s2, s3
+            j += 4
+        while j < m:
+            v = src[c, j]
+            s = v
+            for e in range(a, b):
+                s -= nb_coef[e] * (v - src[nb_cell[e], j])
+            dst[c, j] = s
+            j += 1
+
+
+@njit(cache=True)
+def smooth(phi, nb_start, nb_cell, nb_coef, n_sweeps, scratch):
+    """``phi`` (k, m) <- ``n_sweeps`` sweeps of it (module docstring); ``scratch`` (k, m), overwritten."""
+    src, dst = phi, scratch
+    for _ in range(n_sweeps):
+        _sweep(src, nb_start, nb_cell, nb_coef, dst)
+        src, dst = dst, src
+    if n_sweeps % 2 == 1:  # the result sits in scratch
+        k, m = phi.shape
+        for c in range(k):
+            for j in range(m):
+                phi[c, j] = scratch[c, j]
