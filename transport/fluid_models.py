@@ -29,7 +29,8 @@ interface")::
                               spheres: locate, void fraction, Di Felice drag, cell source (CellExchange)
     kernel_exchange(x, u_p, r, ...), kernel_forces(ex, u_p, ...)  (VolumeModel only) -> the same fused for
                               free spheres with the kernel: W, void fraction, Di Felice drag, K_imp and
-                              S_exp (KernelExchange); after the step the drag at W U and the buoyancy
+                              S_exp (KernelExchange, or DiffusionExchange with the diffusion kernel); after
+                              the step the drag at W U and the buoyancy
     step(dt)               -> one fluid step
     flow_rates(), pressure_drop(), write_vtu(path), state(), restore(state)
 
@@ -58,7 +59,7 @@ from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_slots, kernel
                                 kernel_grid, kernel_locate, kernel_weights, momentum_split, packed_rows)
 from .dem.engine import threads_for as _threads_for
 from .gap import _coupling as _cell
-from .coupling.centres import CentreGrid
+from .coupling.centres import CentreGrid, NearestTrack
 
 __all__ = ["GapModel", "VolumeModel", "GapLocation", "KernelLocation", "CellExchange", "KernelExchange",
            "DiffusionExchange", "VOLUME_SPREADS"]
@@ -136,8 +137,9 @@ class DiffusionExchange:
     """What ``VolumeModel.kernel_exchange`` hands the run with the diffusion kernel: as
     :class:`KernelExchange` (``own``, ``alpha``, ``k``, ``implicit``, ``explicit``, ``volume``), without rows
     (each grain's row of ``W`` is its cell's row of the smoothing operator); ``weights`` that ``W``
-    (``coupling.diffusion.DiffusionWeights``); ``candidates`` the grains' cells again, the hint of where they
-    are for the next call (only a shortcut)."""
+    (``coupling.diffusion.DiffusionWeights``); ``candidates`` the grains' cells certified for the next call
+    (``coupling.centres.NearestTrack``: a grain within a margin of where its cell was found keeps it; only a
+    shortcut)."""
 
     own: np.ndarray
     alpha: np.ndarray
@@ -146,7 +148,7 @@ class DiffusionExchange:
     explicit: np.ndarray
     volume: np.ndarray
     weights: DiffusionWeights
-    candidates: np.ndarray | None = None
+    candidates: NearestTrack | None = None
 
     @property
     def loc(self) -> KernelLocation:
@@ -401,18 +403,16 @@ class VolumeModel:
         if self.diffusion is not None:
             if not np.all(np.isfinite(pos)):
                 raise ValueError("position contains NaN or infinite values")
-            own = self._own_cells(pos)
+            own = self._own_cells(pos)[0]
             return KernelLocation(own, DiffusionWeights(self.diffusion, own))
         return KernelLocation(*kernel_locate(pos, self.cell_volume, self.kernel_width, self._grid,
                                              cell_factor=self._factor))
 
-    def _own_cells(self, x, hint=None):
-        """The nearest cell centre of each grain (``CentreGrid.nearest``; ``hint`` only a shortcut)."""
-        own = np.empty(len(x), np.int64)
-        if len(x):
-            with _threads_for(len(x)):
-                own[:] = self._cells.nearest(x, hint=hint)
-        return own
+    def _own_cells(self, x, track=None):
+        """The nearest cell centre of each grain and the track for the next call (``CentreGrid.nearest_tracked``;
+        ``track`` only a shortcut)."""
+        with _threads_for(len(x)):
+            return self._cells.nearest_tracked(x, track)
 
     def kernel_exchange(self, pos, u_p, radius, *, rho_f: float, mu_f: float, floor: float,
                         candidates: KernelCandidates | None = None) -> KernelExchange | DiffusionExchange:
@@ -433,7 +433,8 @@ class VolumeModel:
         With the diffusion kernel (``spread = "diffusion"``): the grains' cells, the void fraction, Di Felice's
         drag at ``S alpha`` and ``S U`` at the grain's cell, the sources (one smoothing of ``K`` and ``K u_p``),
         as a :class:`DiffusionExchange`; ``candidates`` is then the last call's ``DiffusionExchange.candidates``
-        (its grains' cells, a hint of where the grains are: only a shortcut). ``S U`` is taken from the last
+        (a ``NearestTrack`` of its grains' cells: only a shortcut, the cells are the nearest centres whatever
+        it holds). ``S U`` is taken from the last
         :meth:`kernel_forces` when the solver's velocity is still the one it smoothed (compared to the bit).
         The same numbers, to the bit, as the general path through ``DiffusionWeights``.
         """
@@ -453,7 +454,7 @@ class VolumeModel:
             raise ValueError("radius must be > 0 [m]")
         if self.diffusion is not None:
             return self._diffusion_exchange(x, u_p, radius, float(rho_f), float(mu_f), float(floor),
-                                            candidates if isinstance(candidates, np.ndarray) else None)
+                                            candidates if isinstance(candidates, NearestTrack) else None)
         cand = kernel_candidates(x, self.kernel_width, self._grid, self.skin, candidates)
         own, start, used, cols, w = _kernel_slots(x, self._grid, self.cell_volume, self.kernel_width, self._factor,
                                                   None, cand)
@@ -479,9 +480,9 @@ class VolumeModel:
             self._su = last
         return last[1]
 
-    def _diffusion_exchange(self, x, u_p, radius, rho_f, mu_f, floor, hint) -> DiffusionExchange:
+    def _diffusion_exchange(self, x, u_p, radius, rho_f, mu_f, floor, track) -> DiffusionExchange:
         n, kern, vc = len(x), self.diffusion, self.cell_volume
-        own = self._own_cells(x, hint)
+        own, track = self._own_cells(x, track)
         volume = 4.0 / 3.0 * np.pi * radius ** 3  # numpy's, as the general path's
         # each operation as the general path does it (Simulation.couple through DiffusionWeights); the smoothing
         # is column by column and deterministic, so columns together or apart, or S U kept from the last
@@ -496,7 +497,7 @@ class VolumeModel:
                             rho_f, mu_f, k, ku)
         src = kern.spread(own, np.column_stack([k, ku]))
         return DiffusionExchange(own, alpha, k, src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
-                                 DiffusionWeights(kern, own), own)
+                                 DiffusionWeights(kern, own), track)
 
     def kernel_forces(self, ex: KernelExchange | DiffusionExchange, u_p, *, rho_f: float, gravity):
         """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force

@@ -157,3 +157,29 @@ def test_volume_model_names_a_bad_spread():
         VolumeModel(s, kernel_width=1e-3, spread="diffusion", kernel="truncated")
     with pytest.raises(ValueError, match="kernel_width = -1.0"):
         VolumeModel(s, kernel_width=-1.0, spread="diffusion")
+
+
+def test_tracked_nearest_centre_is_the_brute_force_one():
+    # CentreGrid.nearest_tracked keeps a slot's centre while its point stays within the certified margin of
+    # where it was found (half the gap to a lower bound of the second-nearest distance: no other centre can
+    # overtake), else searches from it: the nearest centre by brute force at every step, whatever moved,
+    # was added, removed or exchanged; most slots keep theirs when the points move little
+    from transport.coupling.centres import CentreGrid
+
+    rng = np.random.default_rng(12)
+    g = np.stack(np.meshgrid(np.arange(20) * 1.6e-3, np.arange(4) * 0.5e-3, np.arange(10) * 1.6e-3,
+                             indexing="ij"), -1).reshape(-1, 3)
+    centres = g + rng.uniform(-0.1e-3, 0.1e-3, g.shape)  # anisotropic cells, as the layered mesh's
+    grid = CentreGrid(centres, 0.9e-3)
+    pos = rng.uniform(centres.min(0) - 0.5e-3, centres.max(0) + 0.5e-3, (3000, 3))
+    steps = [pos, pos + rng.normal(0, 1e-6, pos.shape), pos + rng.normal(0, 0.3e-3, pos.shape),
+             np.concatenate([pos, rng.uniform(0, 30e-3, (100, 3))]), pos[:2000], pos[::-1].copy()]
+    track, kept = None, []
+    for x in steps:
+        own, new = grid.nearest_tracked(x, track)
+        brute = np.argmin(((x[:, None, :] - centres[None]) ** 2).sum(axis=2), axis=1)
+        assert np.array_equal(own, brute)
+        if track is not None:
+            kept.append(int(np.sum(np.all(new.ref[:min(len(x), len(track.ref))] == track.ref[:len(x)], axis=1))))
+        track = new
+    assert kept[0] > 0.95 * len(pos) and kept[1] < kept[0], kept  # moved by 1 µm: nearly all kept

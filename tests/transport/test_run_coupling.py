@@ -292,7 +292,7 @@ def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_
     # spread = "diffusion": VolumeModel.kernel_exchange / kernel_forces (the grains' cells, deposits, sweeps, the
     # drag at S alpha and S U) against Simulation.couple's general path through DiffusionWeights (locate, spread,
     # gather, velocity_at, drag_coefficients, momentum_split), to the bit, at one thread and at two; the fused
-    # runs with a hint of the cells (the last call's) and without, and with S U taken from the last call
+    # runs with the track of the cells (the last call's, with some grains moved past their margins) and without
     sim = build_simulation(config(tmp_path, "fusedd", model="volume", spread="diffusion"), volume_geometry)
     s = sim.fluid.solver
     rng = np.random.default_rng(7)
@@ -319,12 +319,13 @@ def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_
 
     general = once(False)
     fused = []
-    for threads, hint in ((1, None), (min(2, numba.config.NUMBA_NUM_THREADS), "kept"), (1, "wrong")):
+    for threads, track in ((1, None), (min(2, numba.config.NUMBA_NUM_THREADS), "kept"), (1, "moved")):
         numba.set_num_threads(threads)
-        if hint is None:
+        if track is None:
             sim._candidates = None
-        elif hint == "wrong":
-            sim._candidates = rng.integers(-2, len(centre) + 2, n)
+        elif track == "moved":  # the track was made at other positions: some grains moved past their margins
+            t = sim._candidates
+            sim._candidates = type(t)(t.ref + rng.normal(0, 0.4e-3, t.ref.shape), t.cell, t.margin, t.grid)
         try:
             fused.append(once(True))
         finally:

@@ -10,6 +10,7 @@ after ring ``r``: every centre in a farther ring is at least that far. Ties go t
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, prange
@@ -54,6 +55,23 @@ class CentreGrid:
                         self.order, out)
         return out
 
+    def nearest_tracked(self, points, track: "NearestTrack | None" = None):
+        """``(nearest, track)``: the nearest centre of each point (n, 3), as :meth:`nearest`, and a
+        :class:`NearestTrack` for the next call. ``track`` (this grid's, from the last call, or None): a point
+        within its slot's margin of the slot's reference point keeps the slot's centre (no search); any other
+        is searched from the slot's centre as a hint and gets a new reference and margin. Only a shortcut:
+        the centres are the nearest ones whatever the track held."""
+        p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
+        n = len(p)
+        t = track
+        if t is None or t.grid is not self:
+            t = NearestTrack(np.zeros((0, 3)), np.zeros(0, np.int64), np.zeros(0), self)
+        r2, ns, near, near_r, near_c = self._hints()
+        out, ref, margin = np.empty(n, np.int64), np.empty((n, 3)), np.empty(n)
+        _nearest_tracked(p, t.ref, t.cell, t.margin, self.centres, r2, ns, near, near_r, near_c, self._reach, self.lo,
+                         self.h, self.dims, self.start, self.order, out, ref, margin)
+        return out, NearestTrack(ref, out.copy(), margin, self)
+
     def _hints(self):
         """``(r2, near_start, near, near_r, near_c)``: each centre's ball ``R_m²`` (shrunk a hair) and the centres
         within ``2 R_m`` of it (CSR), sorted by their distance ``near_r`` from it (then by index), with their
@@ -77,7 +95,20 @@ class CentreGrid:
                 o = np.lexsort((v, d))
                 near[start[m]:start[m + 1]], near_r[start[m]:start[m + 1]] = v[o], d[o]
             self._hint_lists = ((r * (1.0 - 1e-9)) ** 2, start, near, near_r, np.ascontiguousarray(c[near]))
+            self._reach = 2.0 * r * (1.0 + 1e-9)  # every centre farther than this from x_m is off m's list
         return self._hint_lists
+
+
+@dataclass(frozen=True)
+class NearestTrack:
+    """Where each slot's nearest centre was certified (``CentreGrid.nearest_tracked``): any point within
+    ``margin[q]`` [m] of ``ref[q]`` (n, 3) [m] has the nearest centre ``cell[q]`` (n,) int64 (margin 0: none
+    certified). Made by ``grid``, for it only."""
+
+    ref: np.ndarray
+    cell: np.ndarray
+    margin: np.ndarray
+    grid: "CentreGrid"
 
 
 HINT_NEIGHBOURS = 8
@@ -157,6 +188,64 @@ def _sorted_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c):
             best, arg = d, near[s]
             reach = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
     return arg
+
+
+@njit(cache=True)
+def _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach_m):
+    """:func:`_sorted_hint` that also bounds the second-nearest distance: ``(nearest or -1, margin)``, the
+    margin half the gap between the nearest distance and a lower bound of every other centre's (the second
+    best searched, or ``r_s - |x - x_m|`` for the first centre not searched, ``r_s`` its distance from
+    ``x_m``, or ``reach_m - |x - x_m|`` past the list), less 1e-12 of the distances for rounding."""
+    if m < 0:
+        return -1, 0.0
+    d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
+    if d0 >= r2[m]:
+        return -1, 0.0
+    s0 = math.sqrt(d0)
+    best, second, arg, reach = math.inf, math.inf, -1, math.inf
+    bound = reach_m - s0
+    for s in range(near_start[m], near_start[m + 1]):
+        if near_r[s] > reach:
+            bound = near_r[s] - s0
+            break
+        d = (x - near_c[s, 0]) ** 2 + (y - near_c[s, 1]) ** 2 + (z - near_c[s, 2]) ** 2
+        if d < best or (d == best and near[s] < arg):
+            second = best
+            best, arg = d, near[s]
+            reach = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
+        elif d < second:
+            second = d
+    d1 = math.sqrt(best)
+    d2 = min(math.sqrt(second), bound)
+    return arg, max(0.5 * (d2 - d1) - 1e-12 * (d1 + d2), 0.0)
+
+
+@njit(parallel=True, cache=True)
+def _nearest_tracked(p, ref, cell, margin, c, r2, near_start, near, near_r, near_c, reach, lo, h, dims, start,
+                     order, out, out_ref, out_margin):
+    """Each point's nearest centre: the slot's certified one while the point lies within the slot's margin of
+    its reference point, else searched from it (:func:`_certified_hint`, the ring search past the list) with
+    a new reference (the point) and margin."""
+    n_ref = ref.shape[0]
+    for q in prange(p.shape[0]):
+        x, y, z = p[q, 0], p[q, 1], p[q, 2]
+        if q < n_ref:
+            d = (x - ref[q, 0]) ** 2 + (y - ref[q, 1]) ** 2 + (z - ref[q, 2]) ** 2
+            if d < margin[q] * margin[q]:
+                out[q] = cell[q]
+                out_ref[q, 0], out_ref[q, 1], out_ref[q, 2] = ref[q, 0], ref[q, 1], ref[q, 2]
+                out_margin[q] = margin[q]
+                continue
+        hint = cell[q] if q < n_ref else -1
+        m, g = _certified_hint(x, y, z, hint, c, r2, near_start, near, near_r, near_c, reach[max(hint, 0)])
+        if m < 0:  # no hint, or the point beyond the hint's ball: the ring search, then the margin from there
+            m = _ring_nearest(x, y, z, c, lo, h, dims, start, order)
+            m2, g = _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach[m])
+            if m2 != m:
+                g = 0.0
+        out[q] = m
+        out_ref[q, 0], out_ref[q, 1], out_ref[q, 2] = x, y, z
+        out_margin[q] = g
 
 
 @njit(parallel=True, cache=True)
