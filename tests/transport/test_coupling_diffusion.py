@@ -32,14 +32,14 @@ def box_kernel(n, h, sigma):
 
 def test_sweeps_and_bound_on_a_uniform_box():
     # cubes h: an interior cell has six faces of weight h, so delta_+ = h³ / (6 h) = h² / 6; T = sigma² / 2,
-    # m = ceil(T / (SAFETY delta_+)) = ceil(6 sigma² / h²) at SAFETY 1/2; the face weights from the mesh agree
+    # m = ceil(T / (SAFETY delta_+)) = ceil(4 sigma² / h²) at SAFETY 3/4; the face weights from the mesh agree
     h, sigma = 1e-3, 1.5e-3
     k = DiffusionKernel.from_mesh(box_mesh(6, h), sigma)
-    assert SAFETY == 0.5
+    assert SAFETY == 0.75
     assert k.bound == pytest.approx(h * h / 6, rel=1e-12)
-    assert k.n_sweeps == math.ceil(6 * sigma**2 / h**2) == 14  # 13.5 -> 14
+    assert k.n_sweeps == math.ceil(4 * sigma**2 / h**2) == 9
     assert k.step * k.n_sweeps == pytest.approx(sigma**2 / 2, rel=1e-15)
-    assert k.step <= SAFETY * k.bound
+    assert k.step <= SAFETY * k.bound * (1 + 1e-12)  # (an integer ratio but for rounding: m sweeps, not m + 1)
     a, _ = box_kernel(6, h, sigma)
     assert a.n_sweeps == k.n_sweeps and a.bound == pytest.approx(k.bound, rel=1e-12)
 
@@ -48,13 +48,13 @@ def test_point_deposit_has_second_moment_sigma_squared_and_is_near_the_gaussian(
     # A sweep on cubes h convolves the field with the 7-point stencil (centre 1 - 6 lam, each neighbour lam,
     # lam = delta / h²): mass 1, mean 0, second moment 2 lam h² = 2 delta per axis. Variances add under
     # convolution, so m sweeps give 2 m delta = 2 T = sigma² exactly, while the deposit's support (m cells
-    # each way) stays off the walls, which it does here (51 cells, the source in the middle, m = 24,
-    # lam = (sigma² / 2) / (24 h²) = 1/12, half the positivity bound 1/6):
+    # each way) stays off the walls, which it does here (51 cells, the source in the middle, m = 16,
+    # lam = (sigma² / 2) / (16 h²) = 1/8, 3/4 of the positivity bound 1/6):
     # rounding only, 1e-13. Mixed moments vanish (<xy> = 0) and odd ones too by symmetry.
     h, sigma, n = 0.5e-3, 1e-3, 51
     kern, idx = box_kernel(n, h, sigma)
     m = kern.n_sweeps
-    assert m == 24 and m < n // 2
+    assert m == 16 and m < n // 2
     c = idx[n // 2, n // 2, n // 2]
     q = kern.spread(np.array([c]), np.array([1.0]))
     assert q.sum() == pytest.approx(1.0, abs=1e-14)

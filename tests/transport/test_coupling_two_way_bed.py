@@ -26,10 +26,10 @@ Expected, two ways:
    cells' 0.395 at 1.5 mm inside the window). Pinned, not a tolerance, so that a change shows.
 
 The diffusion kernel (``spread="diffusion"``, ``coupling.diffusion``: each grain into its nearest cell, the
-cell fields smoothed by 14 explicit sweeps to the same sigma, zero flux at the walls) through the same
+cell fields smoothed by 9 explicit sweeps to the same sigma, zero flux at the walls) through the same
 path: 24 mm bed Ergun -2.0 %, Di Felice -2.9 % against the mean-alpha law (met), +0.8 % / +1.1 % against the
 cell-resolved law; cell alpha std 0.018 (the Gaussian's 0.016: the grain sits at its cell's centre, a
-displacement of up to half a cell); 12 mm bed -9.2 % / -12.7 % (the Gaussian's -8.3 / -11.6 %), pinned.
+displacement of up to half a cell); 12 mm bed -9.2 % / -12.8 % (the Gaussian's -8.3 / -11.6 %), pinned.
 
 Ratio Di Felice / Ergun in the 24 mm bed: measured 0.987; the laws at its alpha = 0.387, Re_p = 0.1: 0.994.
 Darcy permeability ``mu U / (-dp/dx)`` = 1.05e-9 m², against Kozeny–Carman ``d² alpha³ / (180 (1 - alpha)²)``
@@ -114,7 +114,7 @@ def test_diffusion_kernel_bed_meets_the_mean_alpha_law(diffusion_beds, law):
     assert abs(r["gradient"] / r["expected_slabs"] - 1) < 0.03, r
 
 
-@pytest.mark.parametrize("law, low", [("ergun", -0.092), ("di_felice", -0.127)])
+@pytest.mark.parametrize("law, low", [("ergun", -0.092), ("di_felice", -0.128)])
 def test_diffusion_kernel_short_bed_gathers_the_open_ends(diffusion_beds, law, low):
     # measured, pinned as for the Gaussian: the short bed's slabs gather the open ends
     r = diffusion_beds[law, 12]

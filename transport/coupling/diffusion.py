@@ -17,11 +17,12 @@ the internal faces, ``(A phi)_c = sum_f w_f (phi_c - phi_N)``, ``w_f = |S_f| / |
 
 ``S`` is M-self-adjoint (``M S = S^T M``), keeps a uniform field (``S 1 = 1``) and, for ``delta`` under the
 positivity bound ``delta_+ = min_c V_c / sum_f w_f`` (the diagonal ``1 - delta sum_f w_f / V_c >= 0``), maps
-non-negative fields to non-negative fields. The sweeps take ``delta <= delta_+ / 2`` (``SAFETY``): every
-sweep's diagonal is then at least 1/2, and on a uniform mesh the sweep's symbol
-``1 - 4 (delta / h²) sum_i sin²(k_i h / 2)`` stays >= 0, so no mode changes sign (at ``delta_+`` itself the
-diagonal vanishes and a point deposit oscillates cell to cell). ``m = ceil(T / (SAFETY delta_+))``,
-``delta = T / m``.
+non-negative fields to non-negative fields. The sweeps take ``delta <= 3/4 delta_+`` (``SAFETY``): every
+sweep's diagonal is then at least 1/4, and on a uniform mesh the sweep's symbol
+``1 - 4 (delta / h²) sum_i sin²(k_i h / 2)`` lies in ``[1 - 2 SAFETY, 1] = [-1/2, 1]``, so the cell-to-cell
+mode is halved each sweep. At ``delta_+`` itself (symbol -1) that mode is not damped at all and a point
+deposit alternates cell to cell (L1 distance 1.0 from the Gaussian on a uniform box, against 0.028 at 3/4
+and at 1/2, which takes 1.5 times the sweeps). ``m = ceil(T / (SAFETY delta_+))``, ``delta = T / m``.
 
 The coupling's two directions, with ``P`` (n, k) the grains' cells (``P[p, c_p] = 1``)::
 
@@ -53,7 +54,7 @@ from . import _diffusion_kernels as _dk
 
 __all__ = ["DiffusionKernel", "DiffusionWeights", "SAFETY"]
 
-SAFETY = 0.5
+SAFETY = 0.75
 """The sweeps' pseudo-time step as a fraction of the positivity bound ``min_c V_c / sum_f w_f``."""
 
 
@@ -94,7 +95,8 @@ class DiffusionKernel:
         total = np.bincount(own, w, minlength=k) + np.bincount(nb, w, minlength=k)
         linked = total > 0
         self.bound = float(np.min(vol[linked] / total[linked])) if linked.any() else math.inf
-        self.n_sweeps = 1 if not linked.any() else max(1, math.ceil(self.time / (SAFETY * self.bound)))
+        # (a ratio that is an integer but for rounding takes that many sweeps, not one more)
+        self.n_sweeps = 1 if not linked.any() else max(1, math.ceil(self.time / (SAFETY * self.bound) * (1 - 1e-12)))
         self.step = self.time / self.n_sweeps
         # each cell's faces, in face order: (neighbour, delta w_f / V_c)
         cells = np.concatenate([own, nb])
