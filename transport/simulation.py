@@ -173,7 +173,8 @@ class Simulation:
         ``GapModel.cell_exchange`` (three passes over arrays, with last step's cells as the hint of where the
         grains are), in the volume model ``VolumeModel.kernel_exchange`` (the kernel rows, from candidate
         lists kept across steps while the grains move less than a skin, then three passes, and one more
-        in apply_fluid_forces);
+        in apply_fluid_forces; with ``spread = "diffusion"`` the grains' cells, tracked across steps, and
+        the diffusion sweeps of ``coupling.diffusion``);
         both give the same numbers as the general path, to the bit."""
         d = self.dem
         if self._fused():

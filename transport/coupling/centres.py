@@ -5,6 +5,11 @@ query took about 0.5 µs a grain (13 ms for 20 000 grains, more than the DEM sub
 Bins of the cell size hold the centres (CSR: ``start``, ``order``); a query searches the bins at
 Chebyshev distance 0, 1, 2, ... from its own and stops once the best distance found is at most ``r h``
 after ring ``r``: every centre in a farther ring is at least that far. Ties go to the lower index.
+
+Across steps (``CentreGrid.nearest_tracked``, the 3-D model's diffusion kernel): a point keeps last step's
+centre while it stays within a certified margin of where that centre was found (half the gap between its
+nearest and second-nearest distances, bounded from below); any other point is searched from its last
+centre (the centres near it, sorted by distance) and only past those by the rings. The same centres.
 """
 
 from __future__ import annotations
@@ -33,26 +38,11 @@ class CentreGrid:
         self.start = np.searchsorted(key[self.order], np.arange(int(np.prod(self.dims)) + 1)).astype(np.int64)
         self.binned = np.ascontiguousarray(c[self.order])  # the centres in bin order, for scans bin by bin
 
-    def nearest(self, points, *, hint=None) -> np.ndarray:
-        """Index (n,) int64 of the nearest centre of each point (n, 3).
-
-        ``hint``: optional (n,) int, a guess of each point's centre (last step's; -1, out of range or missing:
-        none). Only a shortcut, the result is the nearest centre whatever the hint: a point within ``R_m`` of
-        its hint ``m`` (the distance from centre m to its ``HINT_NEIGHBOURS``-th nearest centre) has its
-        nearest centre among those within ``2 R_m`` of ``x_m`` (triangle inequality), searched by their
-        distance from ``x_m`` until none left can be nearer; any other point by the ring search."""
+    def nearest(self, points) -> np.ndarray:
+        """Index (n,) int64 of the nearest centre of each point (n, 3)."""
         p = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 3)
         out = np.empty(len(p), np.int64)
-        if hint is None:
-            _nearest(p, self.centres, self.lo, self.h, self.dims, self.start, self.order, out)
-            return out
-        n, k = len(p), len(self.centres)
-        h = np.full(n, -1, np.int64)
-        hint = np.asarray(hint, dtype=np.int64).reshape(-1)[:n]
-        h[:len(hint)] = np.where((hint >= 0) & (hint < k), hint, -1)
-        r2, ns, near, near_r, near_c = self._hints()
-        _nearest_hinted(p, h, self.centres, r2, ns, near, near_r, near_c, self.lo, self.h, self.dims, self.start,
-                        self.order, out)
+        _nearest(p, self.centres, self.lo, self.h, self.dims, self.start, self.order, out)
         return out
 
     def nearest_tracked(self, points, track: "NearestTrack | None" = None):
@@ -169,33 +159,14 @@ def _near_hint(x, y, z, m, c, gap2, near_start, near):
 
 
 @njit(cache=True)
-def _sorted_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c):
-    """The nearest centre if the point lies within ``R_m`` of its hint ``m``, else -1 (``CentreGrid.nearest``):
-    the centres within ``2 R_m`` of ``x_m`` in order of their distance ``r_j`` from it, until ``r_j`` exceeds
-    ``|x - x_m| + best`` (none farther can be nearer than the best found; a margin of 1e-9 for rounding)."""
-    if m < 0:
-        return -1
-    d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
-    if d0 >= r2[m]:
-        return -1
-    s0 = math.sqrt(d0)
-    best, arg, reach = math.inf, -1, math.inf
-    for s in range(near_start[m], near_start[m + 1]):
-        if near_r[s] > reach:
-            break
-        d = (x - near_c[s, 0]) ** 2 + (y - near_c[s, 1]) ** 2 + (z - near_c[s, 2]) ** 2
-        if d < best or (d == best and near[s] < arg):
-            best, arg = d, near[s]
-            reach = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
-    return arg
-
-
-@njit(cache=True)
 def _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach_m):
-    """:func:`_sorted_hint` that also bounds the second-nearest distance: ``(nearest or -1, margin)``, the
-    margin half the gap between the nearest distance and a lower bound of every other centre's (the second
-    best searched, or ``r_s - |x - x_m|`` for the first centre not searched, ``r_s`` its distance from
-    ``x_m``, or ``reach_m - |x - x_m|`` past the list), less 1e-12 of the distances for rounding."""
+    """The nearest centre if the point lies within ``R_m`` of the hint ``m``, else -1, and a margin:
+    ``(nearest or -1, margin)``. The centres within ``2 R_m`` of ``x_m`` (every centre at least as near as
+    ``x_m``, by the triangle inequality) in order of their distance ``r_s`` from it, until ``r_s`` exceeds
+    ``|x - x_m| + best`` (none farther can be nearer; a margin of 1e-9 for rounding). The margin: half the
+    gap between the nearest distance and a lower bound of every other centre's (the second best searched,
+    ``r_s - |x - x_m|`` for the first centre not searched, or ``reach_m - |x - x_m|`` past the list), less
+    1e-12 of the distances for rounding; a point that moves less than it keeps its nearest centre."""
     if m < 0:
         return -1, 0.0
     d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
@@ -246,16 +217,6 @@ def _nearest_tracked(p, ref, cell, margin, c, r2, near_start, near, near_r, near
         out[q] = m
         out_ref[q, 0], out_ref[q, 1], out_ref[q, 2] = x, y, z
         out_margin[q] = g
-
-
-@njit(parallel=True, cache=True)
-def _nearest_hinted(p, hint, c, r2, near_start, near, near_r, near_c, lo, h, dims, start, order, out):
-    """:func:`_nearest` with a guess ``hint[q]`` of each point's centre (-1: none), tried first
-    (:func:`_sorted_hint`): the same centres."""
-    for q in prange(p.shape[0]):
-        x, y, z = p[q, 0], p[q, 1], p[q, 2]
-        m = _sorted_hint(x, y, z, hint[q], c, r2, near_start, near, near_r, near_c)
-        out[q] = m if m >= 0 else _ring_nearest(x, y, z, c, lo, h, dims, start, order)
 
 
 @njit(parallel=True, cache=True)
