@@ -174,3 +174,65 @@ def test_resume_across_an_inner_refresh_is_bit_identical(tmp_path):
     assert sa.inner_refreshes >= 1 and sc.inner_refreshes >= 1
     for name in ("pos", "vel", "omega", "force", "torque", "hist", "touch"):
         assert np.array_equal(getattr(a, name), getattr(c, name)), name
+
+
+def test_bounds_are_those_of_numpy_min_and_max_nan_included():
+    rng = np.random.default_rng(11)
+    for n in (1, 2, 257):
+        pos = rng.normal(size=(n, 3))
+        lo, hi = L.bounds(pos)
+        assert np.array_equal(lo, pos.min(axis=0)) and np.array_equal(hi, pos.max(axis=0))
+    pos = rng.normal(size=(50, 3))
+    for row in (0, 17, 49):  # a NaN anywhere on an axis gives NaN bounds on that axis, as numpy does
+        p = pos.copy()
+        p[row, 1] = np.nan
+        lo, hi = L.bounds(p)
+        assert np.isnan(lo[1]) and np.isnan(hi[1])
+        assert np.array_equal(lo[[0, 2]], p.min(axis=0)[[0, 2]]) and np.array_equal(hi[[0, 2]], p.max(axis=0)[[0, 2]])
+
+
+@pytest.mark.parametrize("cell", [4e-4, 1e-6])  # dense grid (counting sort) and sparse grid (the argsort path)
+def test_cell_order_is_the_stable_sort_of_the_cell_index(cell):
+    rng = np.random.default_rng(12)
+    pos = rng.uniform(0, 4e-3, size=(3000, 3))
+    pos[100:200] = pos[5]  # ties: many grains in one cell keep their storage order
+    lo = pos.min(axis=0) - 1e-12
+    dims = np.maximum(1, np.ceil((pos.max(axis=0) + 1e-12 - lo) / cell).astype(np.int64))
+    order, cid = L.cell_order(pos, lo, cell, dims)
+    c = np.minimum(np.maximum(((pos - lo) / cell).astype(np.int64), 0), dims - 1)
+    expected = c[:, 0] + dims[0] * (c[:, 1] + dims[1] * c[:, 2])
+    assert np.array_equal(order, np.argsort(expected, kind="stable"))
+    assert np.array_equal(cid, expected[order])
+
+
+def test_permute_rows_moves_whole_rows():
+    rng = np.random.default_rng(13)
+    a = rng.normal(size=(500, 6))
+    order = rng.permutation(500)
+    b = a.copy()
+    L.permute_rows(b.view(np.int64), order, np.empty(b.size, np.int64))
+    assert np.array_equal(b, a[order])
+
+
+def test_rebuilds_reuse_the_list_buffers_and_carry_the_history_between_them():
+    # the history is carried from one kept buffer into the other: two rebuilds in a row (the same
+    # list twice) must give back the same history, and no new list buffers after the first ones
+    m = Material(2650, 1e7, 0.2, 0.7, friction=0.5, rolling_friction=0.01, rolling_model="epsd2")
+    rng = np.random.default_rng(3)
+    lattice = np.array([[i, j, k] for i in range(5) for j in range(3) for k in range(6)], float)
+    pos = 4e-4 + lattice * 5.9e-4 + rng.uniform(-2e-5, 2e-5, lattice.shape)
+    d = DEM(pos, rng.uniform(-0.05, 0.05, pos.shape), np.zeros_like(pos), np.full(len(pos), 3e-4), m,
+            box_walls([0, 0, 0], [3.2e-3, 2e-3, 5e-3]), 5e-6)
+    d.run(300)
+    d._rebuild()
+    hist, touch, jrow = d.hist.copy(), d.touch.copy(), d.jrow.copy()
+    assert np.abs(hist).sum() > 0 and touch.sum() > 0
+    buffers = {k: id(v) for k, v in d._bufs.items()}
+    first = d.hist.base
+    d._rebuild()
+    assert d.hist.base is not first  # the other history buffer
+    d._rebuild()
+    assert d.hist.base is first
+    assert np.array_equal(d.hist, hist) and np.array_equal(d.touch, touch)
+    assert not d.jrow.any() and jrow.shape == d.jrow.shape  # zero until the next pair pass
+    assert {k: id(v) for k, v in d._bufs.items()} == buffers

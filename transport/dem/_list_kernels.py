@@ -22,8 +22,30 @@ diameter) lists 5.5 per row, 15 at most; 96 bytes per grain, only during a rebui
 
 
 @njit(cache=True)
+def bounds(pos):
+    """Smallest and largest coordinate on each axis of ``pos`` (n >= 1, 3): ``(lo, hi)`` (3,) each;
+    NaN where a coordinate is NaN (as ``pos.min(axis=0)``, which is much slower on an (n, 3) array)."""
+    lo = pos[0].copy()
+    hi = pos[0].copy()
+    for i in range(1, pos.shape[0]):
+        for a in range(3):
+            x = pos[i, a]
+            if x != x:  # (NaN: it stays, as no comparison with it is true)
+                lo[a] = x
+                hi[a] = x
+            elif x < lo[a]:
+                lo[a] = x
+            elif x > hi[a]:
+                hi[a] = x
+    return lo, hi
+
+
+@njit(cache=True)
 def cell_order(pos, lo, cell, dims):
-    """Permutation sorting particles by cell (x fastest), and each particle's cell index."""
+    """Permutation sorting particles by cell (x fastest), and each particle's cell index.
+
+    A counting sort over the cells: stable, so the permutation is that of a stable sort of the
+    cell indices (``np.argsort(cid, kind="mergesort")``), in time linear in grains plus cells."""
     n = pos.shape[0]
     nx, ny, nz = dims[0], dims[1], dims[2]
     cid = np.empty(n, np.int64)
@@ -32,8 +54,37 @@ def cell_order(pos, lo, cell, dims):
         cy = min(max(int((pos[i, 1] - lo[1]) / cell), 0), ny - 1)
         cz = min(max(int((pos[i, 2] - lo[2]) / cell), 0), nz - 1)
         cid[i] = cx + nx * (cy + ny * cz)
-    order = np.argsort(cid, kind="mergesort")
-    return order, cid[order]
+    n_cells = nx * ny * nz
+    if n_cells > 4 * n + 1024:  # (a sparse grid: the counts would cost more than the sort)
+        order = np.argsort(cid, kind="mergesort")
+        return order, cid[order]
+    first = np.zeros(n_cells + 1, np.int64)
+    for i in range(n):
+        first[cid[i] + 1] += 1
+    for c in range(n_cells):
+        first[c + 1] += first[c]
+    order = np.empty(n, np.int64)
+    sorted_cid = np.empty(n, np.int64)
+    for i in range(n):
+        c = cid[i]
+        order[first[c]] = i
+        sorted_cid[first[c]] = c
+        first[c] += 1
+    return order, sorted_cid
+
+
+@njit(cache=True, parallel=True)
+def permute_rows(a, order, tmp):
+    """``a[i] = a[order[i]]`` for every row i of ``a`` (n, w) int64 (any 8-byte data viewed as such),
+    through ``tmp`` (at least n * w) int64 scratch."""
+    n, w = a.shape
+    for i in prange(n):
+        o = order[i]
+        for c in range(w):
+            tmp[i * w + c] = a[o, c]
+    for i in prange(n):
+        for c in range(w):
+            a[i, c] = tmp[i * w + c]
 
 
 @njit(cache=True, inline="always")

@@ -311,8 +311,8 @@ class DEM:
             old = (self.pid, self.start, self.nbr, self.hist)
         self._wrap()
         cell = 2.0 * self._r_max + self.skin
-        lo = (self.pos.min(axis=0) if self.n else np.zeros(3)) - 1e-12
-        hi = (self.pos.max(axis=0) if self.n else np.zeros(3)) + 1e-12
+        lo, hi = L.bounds(self.pos) if self.n else (np.zeros(3), np.zeros(3))
+        lo, hi = lo - 1e-12, hi + 1e-12
         dims = np.maximum(1, np.ceil((hi - lo) / cell).astype(np.int64))
         for a in range(3):
             if self.period[a] > 0:
@@ -342,8 +342,11 @@ class DEM:
             self.wall_n, True)
         start, nbr, rstart, rpos = L.build_half_list(self.pos, self.radius, self.skin, lo, cell, dims, cid,
                                                       self.body, self.period)
-        hist = np.zeros((nbr.size, self._hist_width))
-        touch = np.zeros(nbr.size, np.uint8)
+        # (kept buffers, not new arrays: no pages to fault in at each rebuild; the old history is in
+        # the other of the two history buffers)
+        hist = self._rows("hist_b" if old is not None and old[3].base is self._bufs.get("hist_a") else "hist_a",
+                          nbr.size, (self._hist_width,), np.float64, zero=True)
+        touch = self._rows("touch", nbr.size, (), np.uint8, zero=True)
         if old_index is not None:
             L.carry_history(old_index, old[1], old[2], old[3], self.pid, start, nbr, hist, touch)
         old = old_index = None
@@ -366,25 +369,46 @@ class DEM:
 
     def _permute(self, order) -> None:
         """Per-sphere arrays in the storage order ``order`` (new row i = old row ``order[i]``), in place
-        through one scratch buffer: no new arrays (and no heap left fragmented) at each rebuild."""
+        through one scratch buffer: no new arrays (and no heap left fragmented) at each rebuild.
+        (All of them hold 8-byte items: the rows are moved as int64, in parallel.)"""
         arrays = [getattr(self, a) for a in SPHERE_ARRAYS + OPTIONAL_ARRAYS]
         arrays = [a for a in arrays if a is not None and a.size]
         if not arrays:
             return
-        scratch = np.empty(max(a.nbytes for a in arrays), np.uint8)
+        scratch = self._rows("permute", max(a.nbytes for a in arrays) // 8 + 1, (), np.int64)
         for a in arrays:
-            tmp = scratch[:a.nbytes].view(a.dtype).reshape(a.shape)
-            np.take(a, order, axis=0, out=tmp)
-            a[...] = tmp
+            if a.itemsize == 8 and a.flags.c_contiguous:
+                L.permute_rows(a.reshape(a.shape[0], -1).view(np.int64), order, scratch)
+            else:
+                tmp = scratch.view(np.uint8)[:a.nbytes].view(a.dtype).reshape(a.shape)
+                np.take(a, order, axis=0, out=tmp)
+                a[...] = tmp
+
+    def _rows(self, key: str, rows: int, tail: tuple, dtype, zero: bool = False) -> np.ndarray:
+        """A C-contiguous (rows,) + tail array of ``dtype``: the first rows of a buffer kept under
+        ``key`` (grown by a quarter more than asked when too small), zeroed if ``zero``. Valid until
+        the next call with the same key; what it held before is not kept."""
+        if not hasattr(self, "_bufs"):
+            self._bufs = {}
+        buf = self._bufs.get(key)
+        if buf is None or buf.shape[0] < rows or buf.shape[1:] != tail or buf.dtype != dtype:
+            buf = np.empty((max(rows + rows // 4, 16),) + tail, dtype)
+            self._bufs[key] = buf
+        out = buf[:rows]
+        if zero:
+            out.fill(0)
+        return out
 
     def _layout(self, rstart, rpos) -> None:
         """The reverse index and the per-pair force rows of the current list, and the mesh scratch."""
         self.rstart, self.rpos = rstart, rpos
-        self.jrow = np.zeros((self.nbr.size, 6))  # zero: no pair touches until a pair pass says so
-        self.jtouch = np.zeros(self.nbr.size, np.uint8)  # touch in the order of the rows
+        p = self.nbr.size
+        self.jrow = self._rows("jrow", p, (6,), np.float64, zero=True)  # zero: no pair touches until a pair pass says so
+        self.jtouch = self._rows("jtouch", p, (), np.uint8)  # touch in the order of the rows
         self.jtouch[rpos] = self.touch
-        self._slot = np.empty((2, self.nbr.size), np.int32)  # pair-pass scratch: touching pairs, compacted
-        self._ilist = np.empty(self.nbr.size, np.int32)  # the inner list (filled by _refresh_inner)
+        # pair-pass scratch: touching pairs, compacted (2, p)
+        self._slot = self._rows("slot", 2 * p, (), np.int32).reshape(2, p)
+        self._ilist = self._rows("ilist", p, (), np.int32)  # the inner list (filled by _refresh_inner)
         self._icount = np.empty(self.n, np.int32)
         self._iblock = np.empty((self.n + K.ROW_BLOCK - 1) // K.ROW_BLOCK, np.int64)
         # the passes' work per block in the last step (they share their blocks among the threads by it);
