@@ -205,15 +205,6 @@ def test_cell_order_is_the_stable_sort_of_the_cell_index(cell):
     assert np.array_equal(cid, expected[order])
 
 
-def test_permute_rows_moves_whole_rows():
-    rng = np.random.default_rng(13)
-    a = rng.normal(size=(500, 6))
-    order = rng.permutation(500)
-    b = a.copy()
-    L.permute_rows(b.view(np.int64), order, np.empty(b.size, np.int64))
-    assert np.array_equal(b, a[order])
-
-
 def test_rebuilds_reuse_the_list_buffers_and_carry_the_history_between_them():
     # the history is carried from one kept buffer into the other: two rebuilds in a row (the same
     # list twice) must give back the same history, and no new list buffers after the first ones

@@ -73,20 +73,6 @@ def cell_order(pos, lo, cell, dims):
     return order, sorted_cid
 
 
-@njit(cache=True, parallel=True)
-def permute_rows(a, order, tmp):
-    """``a[i] = a[order[i]]`` for every row i of ``a`` (n, w) int64 (any 8-byte data viewed as such),
-    through ``tmp`` (at least n * w) int64 scratch."""
-    n, w = a.shape
-    for i in prange(n):
-        o = order[i]
-        for c in range(w):
-            tmp[i * w + c] = a[o, c]
-    for i in prange(n):
-        for c in range(w):
-            a[i, c] = tmp[i * w + c]
-
-
 @njit(cache=True, inline="always")
 def _wrap_cell(x, n, periodic):
     """Cell index ``x`` on an axis of ``n`` cells: wrapped if periodic, else -1 outside."""

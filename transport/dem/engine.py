@@ -324,7 +324,7 @@ class DEM:
         order, cid = L.cell_order(self.pos, lo, cell, dims)
         # what is rebuilt below is freed before the new list exists (the old list's rows and
         # history stay until the history is carried)
-        self.jrow = self.jtouch = self._slot = self.rstart = self.rpos = self.touch = self.ref = None
+        self.jrow = self.jtouch = self._slot = self.rstart = self.rpos = self.touch = None
         self._ilist = None
         old_index = None
         if old is not None and old[2].size:  # storage row of each grain id in the old list
@@ -355,7 +355,10 @@ class DEM:
         # a carried history means the pair was touching: it counts until it separates
         self.touch = touch
         self._layout(rstart, rpos)
-        self.ref = self.pos.copy()
+        if getattr(self, "ref", None) is None or self.ref.shape != self.pos.shape:
+            self.ref = self.pos.copy()
+        else:  # (in place: no new pages at each rebuild)
+            self.ref[...] = self.pos
         self.wall_ref = self.wall_p.copy()
         self._refresh_inner()
         if self.mesh is not None:
@@ -369,20 +372,18 @@ class DEM:
 
     def _permute(self, order) -> None:
         """Per-sphere arrays in the storage order ``order`` (new row i = old row ``order[i]``), in place
-        through one scratch buffer: no new arrays (and no heap left fragmented) at each rebuild.
-        (All of them hold 8-byte items: the rows are moved as int64, in parallel.)"""
+        through one kept scratch buffer: no new arrays (and no heap left fragmented) at each rebuild.
+        (Serial: a parallel pass per array would be twenty parallel regions a rebuild, each a
+        scheduler time slice on a loaded machine.)"""
         arrays = [getattr(self, a) for a in SPHERE_ARRAYS + OPTIONAL_ARRAYS]
         arrays = [a for a in arrays if a is not None and a.size]
         if not arrays:
             return
-        scratch = self._rows("permute", max(a.nbytes for a in arrays) // 8 + 1, (), np.int64)
+        scratch = self._rows("permute", max(a.nbytes for a in arrays), (), np.uint8)
         for a in arrays:
-            if a.itemsize == 8 and a.flags.c_contiguous:
-                L.permute_rows(a.reshape(a.shape[0], -1).view(np.int64), order, scratch)
-            else:
-                tmp = scratch.view(np.uint8)[:a.nbytes].view(a.dtype).reshape(a.shape)
-                np.take(a, order, axis=0, out=tmp)
-                a[...] = tmp
+            tmp = scratch[:a.nbytes].view(a.dtype).reshape(a.shape)
+            np.take(a, order, axis=0, out=tmp)
+            a[...] = tmp
 
     def _rows(self, key: str, rows: int, tail: tuple, dtype, zero: bool = False) -> np.ndarray:
         """A C-contiguous (rows,) + tail array of ``dtype``: the first rows of a buffer kept under
