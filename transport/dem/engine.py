@@ -344,8 +344,8 @@ class DEM:
                                                       self.body, self.period)
         # (kept buffers, not new arrays: no pages to fault in at each rebuild; the old history is in
         # the other of the two history buffers)
-        hist = self._rows("hist_b" if old is not None and old[3].base is self._bufs.get("hist_a") else "hist_a",
-                          nbr.size, (self._hist_width,), np.float64, zero=True)
+        in_a = old is not None and old[3].base is getattr(self, "_bufs", {}).get("hist_a")
+        hist = self._rows("hist_b" if in_a else "hist_a", nbr.size, (self._hist_width,), np.float64, zero=True)
         touch = self._rows("touch", nbr.size, (), np.uint8, zero=True)
         if old_index is not None:
             L.carry_history(old_index, old[1], old[2], old[3], self.pid, start, nbr, hist, touch)
