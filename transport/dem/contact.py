@@ -118,10 +118,14 @@ def tangential_spring(vtx, vty, vtz, nx, ny, nz, sx, sy, sz, k_t, gamma_t, mu, f
     cap = mu * fn_abs
     slide = k_t * s_mag > cap
     cut = slide and s_mag > 0.0  # (a zero spring that "slides" gives no force)
-    ftx = (-cap * sx / s_mag if cut else 0.0) if slide else -k_t * sx - gamma_t * vtx
-    fty = (-cap * sy / s_mag if cut else 0.0) if slide else -k_t * sy - gamma_t * vty
-    ftz = (-cap * sz / s_mag if cut else 0.0) if slide else -k_t * sz - gamma_t * vtz
-    return ftx, fty, ftz, (-ftx / k_t if cut else sx), (-fty / k_t if cut else sy), (-ftz / k_t if cut else sz)
+    # products with reciprocals, as LIGGGHTS writes them (6 divisions fewer per pair than dividing each
+    # component; the rounding differs in the last bits)
+    ratio = cap / s_mag if cut else 0.0
+    inv_kt = 1.0 / k_t
+    ftx = -ratio * sx if slide else -k_t * sx - gamma_t * vtx
+    fty = -ratio * sy if slide else -k_t * sy - gamma_t * vty
+    ftz = -ratio * sz if slide else -k_t * sz - gamma_t * vtz
+    return ftx, fty, ftz, (-ftx * inv_kt if cut else sx), (-fty * inv_kt if cut else sy), (-ftz * inv_kt if cut else sz)
 
 
 @njit(cache=True, inline="always")
@@ -213,7 +217,8 @@ def pair_contact(dx, dy, dz, r_i, r_j, m_i, m_j, vrx, vry, vrz, wix, wiy, wiz, w
     rsum = r_i + r_j
     delta = rsum - dist
     f_coh = sjkr_cohesion(dist, r_i, r_j, k_coh) if k_coh > 0.0 else 0.0
-    return contact_law(dx / dist, dy / dist, dz / dist, delta, r_i * r_j / rsum, m_i * m_j / (m_i + m_j),
+    inv = 1.0 / dist
+    return contact_law(dx * inv, dy * inv, dz * inv, delta, r_i * r_j / rsum, m_i * m_j / (m_i + m_j),
                        r_i - 0.5 * delta, r_j - 0.5 * delta, vrx, vry, vrz, wix, wiy, wiz, wjx, wjy, wjz,
                        sx, sy, sz, mx, my, mz, f_coh, (y_star, g_star, beta, mu, mu_r), roll_model, dt)
 
