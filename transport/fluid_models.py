@@ -107,15 +107,19 @@ class CellExchange:
     volume: np.ndarray
 
 
+def _unit_rows(cell):
+    """Kernel rows ``(start, used, cols, w)`` of one entry of weight 1 at each grain's ``cell`` (n,): the diffusion
+    kernel's ``W = P S`` applied to an already smoothed field, through the Gaussian path's passes."""
+    n = len(cell)
+    return np.arange(n), np.ones(n, np.int64), cell, np.ones(n)
+
+
 @dataclass(frozen=True)
-class KernelExchange:
-    """What ``VolumeModel.kernel_exchange`` hands the run: ``own`` (n,) int64, each grain's nearest cell;
-    ``alpha`` (k,) the cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s]; ``implicit``
-    (k,) [kg/(m³ s)] and ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp``
-    (``exchange.momentum_split``); ``volume`` (n,) [m³], the grains'; ``rows`` the kernel matrix's rows
-    ``(start, used, cols, w)``, row ``p`` in ``[start[p], start[p] + used[p])`` (not packed), for
-    ``kernel_forces``; ``candidates`` the grains' kernel candidate lists, for the next call
-    (``exchange.KernelCandidates``). ``loc``: the grains' KernelLocation, its CSR packed when asked for."""
+class _Exchange:
+    """What ``VolumeModel.kernel_exchange`` hands the run with either kernel: ``own`` (n,) int64, each grain's
+    nearest cell; ``alpha`` (k,) the cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s];
+    ``implicit`` (k,) [kg/(m³ s)] and ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp``
+    (``exchange.momentum_split``); ``volume`` (n,) [m³], the grains'."""
 
     own: np.ndarray
     alpha: np.ndarray
@@ -123,6 +127,16 @@ class KernelExchange:
     implicit: np.ndarray
     explicit: np.ndarray
     volume: np.ndarray
+
+
+@dataclass(frozen=True)
+class KernelExchange(_Exchange):
+    """What ``VolumeModel.kernel_exchange`` hands the run with the Gaussian kernel: the fields of
+    :class:`_Exchange`; ``rows`` the kernel matrix's rows ``(start, used, cols, w)``, row ``p`` in
+    ``[start[p], start[p] + used[p])`` (not packed), for
+    ``kernel_forces``; ``candidates`` the grains' kernel candidate lists, for the next call
+    (``exchange.KernelCandidates``). ``loc``: the grains' KernelLocation, its CSR packed when asked for."""
+
     rows: tuple
     candidates: KernelCandidates
 
@@ -133,20 +147,14 @@ class KernelExchange:
 
 
 @dataclass(frozen=True)
-class DiffusionExchange:
-    """What ``VolumeModel.kernel_exchange`` hands the run with the diffusion kernel: as
-    :class:`KernelExchange` (``own``, ``alpha``, ``k``, ``implicit``, ``explicit``, ``volume``), without rows
-    (each grain's row of ``W`` is its cell's row of the smoothing operator); ``weights`` that ``W``
+class DiffusionExchange(_Exchange):
+    """What ``VolumeModel.kernel_exchange`` hands the run with the diffusion kernel: the fields of
+    :class:`_Exchange`, without rows (each grain's row of ``W`` is its cell's row of the smoothing operator);
+    ``weights`` that ``W``
     (``coupling.diffusion.DiffusionWeights``); ``candidates`` the grains' cells certified for the next call
     (``coupling.centres.NearestTrack``: a grain within a margin of where its cell was found keeps it; only a
     shortcut)."""
 
-    own: np.ndarray
-    alpha: np.ndarray
-    k: np.ndarray
-    implicit: np.ndarray
-    explicit: np.ndarray
-    volume: np.ndarray
     weights: DiffusionWeights
     candidates: NearestTrack | None = None
 
@@ -385,6 +393,7 @@ class VolumeModel:
         self.kernel = kernel
         self.spread_kind = spread
         self.diffusion = None
+        self._su = None  # (U, S U) of the last smoothing of the solver's velocity (diffusion kernel)
         if spread == "diffusion":
             m = solver.mesh
             self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
@@ -474,7 +483,7 @@ class VolumeModel:
     def _smoothed_velocity(self):
         """``S U`` of the solver's velocity now, from the last call's if ``U`` is the same to the bit."""
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
-        last = getattr(self, "_su", None)
+        last = self._su
         if last is None or last[0].shape != u.shape or not np.array_equal(last[0], u):
             last = (u.copy(), self.diffusion.smooth(u))
             self._su = last
@@ -492,9 +501,8 @@ class VolumeModel:
         seen_alpha = kern.smooth(alpha)
         seen_u = self._smoothed_velocity()
         k, ku = np.empty(n), np.empty((n, 3))
-        with _threads_for(n):  # rows of one entry, weight 1: W alpha = (S alpha)[own] exactly
-            _kx.kernel_drag(np.arange(n), np.ones(n, np.int64), own, np.ones(n), seen_alpha, seen_u, u_p, radius,
-                            rho_f, mu_f, k, ku)
+        with _threads_for(n):  # W alpha = (S alpha)[own] exactly
+            _kx.kernel_drag(*_unit_rows(own), seen_alpha, seen_u, u_p, radius, rho_f, mu_f, k, ku)
         src = kern.spread(own, np.column_stack([k, ku]))
         return DiffusionExchange(own, alpha, k, src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
                                  DiffusionWeights(kern, own), track)
@@ -504,13 +512,12 @@ class VolumeModel:
         on the grains with buoyancy ``-rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²]), as ``exchange, force``;
         ``ex`` from :meth:`kernel_exchange`, ``u_p`` the velocities it was given."""
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
-        if isinstance(ex, DiffusionExchange):  # rows of one entry at the grains' cells of the smoothed S U
-            n = len(ex.own)
-            start, used, cols, w = np.arange(n), np.ones(n, np.int64), ex.own, np.ones(n)
+        if isinstance(ex, DiffusionExchange):  # at the grains' cells of the smoothed S U
+            start, used, cols, w = _unit_rows(ex.own)
             u = self._smoothed_velocity()
         else:
             start, used, cols, w = ex.rows
-            n = len(used)
+        n = len(used)
         u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
         g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)
         exchange, force = np.empty((n, 3)), np.empty((n, 3))
