@@ -183,3 +183,137 @@ def test_tracked_nearest_centre_is_the_brute_force_one():
             kept.append(int(np.sum(np.all(new.ref[:min(len(x), len(track.ref))] == track.ref[:len(x)], axis=1))))
         track = new
     assert kept[0] > 0.95 * len(pos) and kept[1] < kept[0], kept  # moved by 1 µm: nearly all kept
+
+
+def layered_box(nx, ny, nz, h, t):
+    """An ``nx x ny`` plane of squares ``h`` with ``nz`` thin layers ``t`` across (the layered fracture mesh's
+    shape): ``(volume, owner, neighbour, weight, centres)``; cell ``(i, j, l)`` is ``(i ny + j) nz + l``."""
+    idx = np.arange(nx * ny * nz).reshape(nx, ny, nz)
+    pairs = [(idx[:-1].ravel(), idx[1:].ravel(), t), (idx[:, :-1].ravel(), idx[:, 1:].ravel(), t),
+             (idx[:, :, :-1].ravel(), idx[:, :, 1:].ravel(), h * h / t)]  # |S| / |d|: h t / h, h² / t
+    own = np.concatenate([p[0] for p in pairs])
+    nb = np.concatenate([p[1] for p in pairs])
+    w = np.concatenate([np.full(len(p[0]), p[2]) for p in pairs])
+    i, j, k = np.meshgrid(np.arange(nx), np.arange(ny), np.arange(nz), indexing="ij")
+    centres = np.column_stack([i.ravel() * h, j.ravel() * h, (k.ravel() + 0.5) * t])
+    return np.full(nx * ny * nz, h * h * t), own, nb, w, centres
+
+
+def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
+    # 1 mm squares, 8 layers of 0.25 mm (a 2 mm gap), sigma 0.6 mm, T = 0.18 mm². All explicit, the
+    # across-gap faces (weight h²/t = 4 mm against t = 0.25 mm in plane) bound delta at V / sum w = 0.25 / 9
+    # = 0.0278 mm²: ceil(0.18 / (3/4 0.0278)) = 9 sweeps. Split: the across faces are the stiff ones; without them a cell's sum is 4 t, V / (4 t) = h²/4
+    # = 0.25 mm², so MIN_SWEEPS = 3 sweeps (delta = 0.06 mm², in-plane lam = 0.24 <= 3/4) and the stiff faces
+    # join each column's 8 cells into one block.
+    from transport.coupling.diffusion import MIN_SWEEPS
+
+    nx, ny, nz, h, t, sigma = 5, 5, 8, 1e-3, 0.25e-3, 0.6e-3
+    vol, own, nb, w, _ = layered_box(nx, ny, nz, h, t)
+    kern = DiffusionKernel(vol, own, nb, w, sigma)
+    flat = DiffusionKernel(vol, own, nb, w, sigma, split=False)
+    assert flat.n_sweeps == 9 and flat.blocks is None
+    assert kern.n_sweeps == MIN_SWEEPS == 3
+    assert kern.n_stiff == nx * ny * (nz - 1) and kern.blocks.n_blocks == nx * ny and kern.blocks.largest == nz
+    # the dense operator, built here from its definition: S = Z_h X (Z_h² X)^(m-1) Z_h,
+    # X = I - delta M^-1 A_loose, Z_h = (M + delta/2 A_stiff)^-1 M
+    k, d = len(vol), kern.step
+    stiff = w > 1e-3
+    lap = {}
+    for name, sel in (("loose", ~stiff), ("stiff", stiff)):
+        a = np.zeros((k, k))
+        np.add.at(a, (own[sel], nb[sel]), -w[sel])
+        np.add.at(a, (nb[sel], own[sel]), -w[sel])
+        a[np.diag_indices(k)] = -a.sum(axis=1)
+        lap[name] = a
+    mass = np.diag(vol)
+    x = np.eye(k) - d * lap["loose"] / vol[:, None]
+    zh = np.linalg.solve(mass + 0.5 * d * lap["stiff"], mass)
+    s = zh
+    for sweep in range(kern.n_sweeps):
+        s = (zh if sweep == kern.n_sweeps - 1 else zh @ zh) @ x @ s
+    rng = np.random.default_rng(3)
+    phi = rng.normal(size=(k, 4))
+    assert np.abs(kern.smooth(phi) - s @ phi).max() < 1e-13 * np.abs(phi).max()
+    assert s.min() > -1e-17 and np.abs(s.sum(axis=1) - 1).max() < 1e-14  # non-negative, S 1 = 1
+    ms = vol[:, None] * s
+    assert np.abs(ms - ms.T).max() < 1e-14 * ms.max()  # M-self-adjoint: the spread is the gather's transpose
+    assert np.array_equal(kern.smooth(np.full(k, 0.37)), np.full(k, 0.37))  # uniform to the bit
+    q = kern.spread(rng.integers(0, k, 50), rng.normal(size=(50, 3)))
+    assert kern.smooth(q / vol[:, None]).shape == q.shape
+
+
+def test_split_kernel_in_plane_second_moment_is_sigma_squared():
+    # in plane, only the explicit sweeps move mass and each adds 2 delta per axis (the 5-point stencil on
+    # squares; the blocks mix within a column, the same (x, y)): 2 m delta = sigma² exactly while the support
+    # (m columns each way: 3 split, 9 all explicit) stays off the edges (21 x 21 columns). Across the 2 mm gap the walls cap it:
+    # a point deposit in the middle layers ends near a uniform column (variance (2 mm)²/12 = 0.33 mm²,
+    # mean about the middle), and the split and the all-explicit kernels agree there (within 10 %).
+    nx, nz, h, t, sigma = 21, 8, 1e-3, 0.25e-3, 0.6e-3
+    vol, own, nb, w, xc = layered_box(nx, nx, nz, h, t)
+    kern = DiffusionKernel(vol, own, nb, w, sigma)
+    flat = DiffusionKernel(vol, own, nb, w, sigma, split=False)
+    c = (10 * nx + 10) * nz + 3
+    moments = []
+    for kk in (kern, flat):
+        q = kk.spread(np.array([c]), np.array([1.0]))
+        assert q.sum() == pytest.approx(1.0, abs=1e-14) and q.min() >= 0.0
+        r = xc - xc[c]
+        moments.append([np.sum(q * r[:, a] ** 2) / sigma**2 for a in range(3)])
+        assert abs(np.sum(q * r[:, 0] * r[:, 1])) < 1e-14 * sigma**2
+    assert moments[0][0] == pytest.approx(1.0, abs=1e-13) and moments[0][1] == pytest.approx(1.0, abs=1e-13)
+    assert moments[1][0] == pytest.approx(1.0, abs=1e-13)  # the all-explicit kernel too (9 sweeps)
+    assert moments[0][2] == pytest.approx(moments[1][2], rel=0.1)
+
+
+def test_split_kernel_bits_do_not_depend_on_the_thread_count():
+    import numba
+
+    vol, own, nb, w, _ = layered_box(16, 16, 8, 1e-3, 0.25e-3)  # 2048 cells: the passes run in parallel
+    kern = DiffusionKernel(vol, own, nb, w, 0.6e-3)
+    assert kern.blocks is not None
+    rng = np.random.default_rng(9)
+    cell, v = rng.integers(0, len(vol), 3000), rng.normal(size=(3000, 4))
+    out = []
+    for threads in (1, min(2, numba.config.NUMBA_NUM_THREADS)):
+        numba.set_num_threads(threads)
+        try:
+            out.append((kern.spread(cell, v), kern.spread(cell, v[:, 0])))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert np.array_equal(out[0][0], out[1][0]) and np.array_equal(out[0][1], out[1][1])
+    assert np.array_equal(out[0][0][:, 0], out[0][1])  # one column or four: the same bits
+
+
+def test_tracked_margin_is_the_distance_to_the_voronoi_boundary():
+    # the certified margin of a found point is its distance to the boundary of its centre's Voronoi cell, by
+    # brute force min_j (d_j² - d_a²) / (2 |x_j - x_a|) over every other centre, where that boundary lies within
+    # the centre's list (else the list's bound, smaller); at least half the nearest-to-second gap; and a point
+    # moved by just under it, any way, keeps its centre (brute force)
+    from transport.coupling.centres import CentreGrid
+
+    rng = np.random.default_rng(13)
+    g = np.stack(np.meshgrid(np.arange(12) * 1.6e-3, np.arange(4) * 0.5e-3, np.arange(8) * 1.6e-3,
+                             indexing="ij"), -1).reshape(-1, 3)
+    centres = g + rng.uniform(-0.1e-3, 0.1e-3, g.shape)
+    grid = CentreGrid(centres, 0.9e-3)
+    pos = rng.uniform(centres.min(0), centres.max(0), (2000, 3))
+    own, track = grid.nearest_tracked(pos, None)
+    d2 = ((pos[:, None, :] - centres[None]) ** 2).sum(axis=2)
+    da2 = d2[np.arange(len(pos)), own]
+    sep = np.sqrt(((centres[own][:, None, :] - centres[None]) ** 2).sum(axis=2))
+    sep[np.arange(len(pos)), own] = 1.0
+    t = (d2 - da2[:, None]) / (2 * sep)
+    t[np.arange(len(pos)), own] = np.inf
+    exact = t.min(axis=1)
+    srt = np.sort(np.sqrt(d2), axis=1)
+    m = track.margin
+    assert np.all(m <= exact + 1e-15)
+    assert np.all(m >= 0.5 * (srt[:, 1] - srt[:, 0]) - 1e-14)
+    assert np.mean(m >= exact - 1e-14) > 0.9, np.mean(m >= exact - 1e-14)  # the list's bound binds seldom
+    assert np.mean(m > 0.5 * (srt[:, 1] - srt[:, 0]) * 1.5) > 0.3  # and it is much larger than the gap
+    u = rng.normal(size=pos.shape)
+    moved = pos + 0.999 * m[:, None] * u / np.linalg.norm(u, axis=1)[:, None]
+    brute = np.argmin(((moved[:, None, :] - centres[None]) ** 2).sum(axis=2), axis=1)
+    assert np.array_equal(brute, own)
+    again, _ = grid.nearest_tracked(moved, track)
+    assert np.array_equal(again, own)

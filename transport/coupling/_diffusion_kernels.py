@@ -10,6 +10,10 @@
   each sweep a parallel pass over cells writing only its own cell from the last sweep's field (two
   buffers): one writer per cell, the same order of the sums, so the same bits at any thread count. The
   difference form keeps a uniform field uniform to the bit (``phi_c - phi_N = 0`` exactly).
+- :func:`smooth_split`: the split schedule ``Z_h X Z_2 X ... Z_2 X Z_h`` (``diffusion.py``, "Stiff faces
+  implicit"): ``X`` an explicit sweep over the other faces and ``Z`` a dense block per group of cells joined
+  by stiff faces, in difference form too (``phi'_c = phi_c + sum_j Z_cj (phi_j - phi_c)``, ``j`` over the
+  block's other cells in block order), one writer per cell: the same bits at any thread count.
 """
 
 from __future__ import annotations
@@ -28,6 +32,32 @@ def deposit(cell, values, out):
         c = cell[p]
         for j in range(m):
             out[c, j] += values[p, j]
+
+
+@njit(cache=True)
+def deposit_intensive(cell, values, volume, out):
+    """``out[:, :m]`` (k, m' >= m) <- the per-cell sums of :func:`deposit` divided by the cell ``volume`` (k,); the
+    columns past ``m`` are left as they are."""
+    k = out.shape[0]
+    m = values.shape[1]
+    for c in range(k):
+        for j in range(m):
+            out[c, j] = 0.0
+    for p in range(cell.shape[0]):
+        c = cell[p]
+        for j in range(m):
+            out[c, j] += values[p, j]
+    for c in range(k):
+        for j in range(m):
+            out[c, j] = out[c, j] / volume[c]
+
+
+@njit(cache=True)
+def times_volume(f, volume):
+    """``f`` (k, m) <- ``volume[:, None] * f`` in place."""
+    for c in range(f.shape[0]):
+        for j in range(f.shape[1]):
+            f[c, j] = volume[c] * f[c, j]
 
 
 @njit(parallel=True, cache=True)
@@ -100,6 +130,106 @@ def smooth(phi, nb_start, nb_cell, nb_coef, n_sweeps, scratch):
             _sweep_one(src, nb_start, nb_cell, nb_coef, dst)
         else:
             _sweep(src, nb_start, nb_cell, nb_coef, dst)
+        src, dst = dst, src
+    if n_sweeps % 2 == 1:  # the result sits in scratch
+        k, m = phi.shape
+        for c in range(k):
+            for j in range(m):
+                phi[c, j] = scratch[c, j]
+
+
+@njit(cache=True, inline="always")
+def _explicit_row(src, c, nb_start, nb_cell, nb_coef, out):
+    """``out[c] = (X src)[c]``, every column: four at a time in scalars, then one at a time (as :func:`_sweep`)."""
+    m = src.shape[1]
+    a, b = nb_start[c], nb_start[c + 1]
+    j = 0
+    while j + 4 <= m:
+        v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
+        s0, s1, s2, s3 = v0, v1, v2, v3
+        for e in range(a, b):
+            n = nb_cell[e]
+            w = nb_coef[e]
+            s0 -= w * (v0 - src[n, j])
+            s1 -= w * (v1 - src[n, j + 1])
+            s2 -= w * (v2 - src[n, j + 2])
+            s3 -= w * (v3 - src[n, j + 3])
+        out[c, j], out[c, j + 1], out[c, j + 2], out[c, j + 3] = s0, s1, s2, s3
+        j += 4
+    while j < m:
+        v = src[c, j]
+        s = v
+        for e in range(a, b):
+            s -= nb_coef[e] * (v - src[nb_cell[e], j])
+        out[c, j] = s
+        j += 1
+
+
+@njit(cache=True, inline="always")
+def _block(src, dst, cells, a, s, mat, o):
+    """``dst[cells] = Z src[cells]`` for one block (``s`` cells from ``cells[a]``, ``Z`` row-major at
+    ``mat[o:]``), in difference form, columns as in :func:`_explicit_row`; ``dst`` may not be ``src``."""
+    m = src.shape[1]
+    for r in range(s):
+        c = cells[a + r]
+        row = o + r * s
+        j = 0
+        while j + 4 <= m:
+            v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
+            t0, t1, t2, t3 = v0, v1, v2, v3
+            for q in range(s):
+                if q != r:
+                    z = mat[row + q]
+                    n = cells[a + q]
+                    t0 += z * (src[n, j] - v0)
+                    t1 += z * (src[n, j + 1] - v1)
+                    t2 += z * (src[n, j + 2] - v2)
+                    t3 += z * (src[n, j + 3] - v3)
+            dst[c, j], dst[c, j + 1], dst[c, j + 2], dst[c, j + 3] = t0, t1, t2, t3
+            j += 4
+        while j < m:
+            v = src[c, j]
+            t = v
+            for q in range(s):
+                if q != r:
+                    t += mat[row + q] * (src[cells[a + q], j] - v)
+            dst[c, j] = t
+            j += 1
+
+
+@njit(parallel=True, cache=True)
+def _blocks(phi, stash, blk, grp_start, grp_cells, mat_start, mat):
+    """``phi <- Z phi`` in place: each block ``blk`` (group numbers) copies its cells to ``stash``, then writes
+    them from there; the single cells (``Z = 1``) are not touched."""
+    m = phi.shape[1]
+    for t in prange(blk.shape[0]):
+        g = blk[t]
+        a, b = grp_start[g], grp_start[g + 1]
+        for r in range(a, b):
+            c = grp_cells[r]
+            for j in range(m):
+                stash[c, j] = phi[c, j]
+        _block(stash, phi, grp_cells, a, b - a, mat, mat_start[g])
+
+
+@njit(cache=True)
+def smooth_split(phi, blk, grp_start, grp_cells, half_start, half, full_start, full, nb_start, nb_cell, nb_coef,
+                 n_sweeps, scratch):
+    """``phi`` (k, m) <- ``Z_h X Z_2 X ... Z_2 X Z_h phi`` (``n_sweeps`` explicit sweeps ``X`` of :func:`_sweep` /
+    :func:`_sweep_one` over the faces ``nb_*``; ``Z_h`` the blocks ``half`` at ``half_start``, ``Z_2 = Z_h Z_h``
+    the blocks ``full``, in place); ``scratch`` (k, m), overwritten."""
+    one = phi.shape[1] == 1
+    _blocks(phi, scratch, blk, grp_start, grp_cells, half_start, half)
+    src, dst = phi, scratch
+    for s in range(n_sweeps):
+        if one:
+            _sweep_one(src, nb_start, nb_cell, nb_coef, dst)
+        else:
+            _sweep(src, nb_start, nb_cell, nb_coef, dst)
+        if s == n_sweeps - 1:
+            _blocks(dst, src, blk, grp_start, grp_cells, half_start, half)
+        else:
+            _blocks(dst, src, blk, grp_start, grp_cells, full_start, full)
         src, dst = dst, src
     if n_sweeps % 2 == 1:  # the result sits in scratch
         k, m = phi.shape

@@ -7,8 +7,8 @@ Chebyshev distance 0, 1, 2, ... from its own and stops once the best distance fo
 after ring ``r``: every centre in a farther ring is at least that far. Ties go to the lower index.
 
 Across steps (``CentreGrid.nearest_tracked``, the 3-D model's diffusion kernel): a point keeps last step's
-centre while it stays within a certified margin of where that centre was found (half the gap between its
-nearest and second-nearest distances, bounded from below); any other point is searched from its last
+centre while it stays within a certified margin of where that centre was found (its distance to the boundary
+of that centre's Voronoi cell, from the bisectors of the centres listed near it); any other point is searched from its last
 centre (the centres near it, sorted by distance) and only past those by the rings. The same centres.
 """
 
@@ -159,36 +159,51 @@ def _near_hint(x, y, z, m, c, gap2, near_start, near):
 
 
 @njit(cache=True)
-def _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach_m):
+def _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach):
     """The nearest centre if the point lies within ``R_m`` of the hint ``m``, else -1, and a margin:
     ``(nearest or -1, margin)``. The centres within ``2 R_m`` of ``x_m`` (every centre at least as near as
     ``x_m``, by the triangle inequality) in order of their distance ``r_s`` from it, until ``r_s`` exceeds
-    ``|x - x_m| + best`` (none farther can be nearer; a margin of 1e-9 for rounding). The margin: half the
-    gap between the nearest distance and a lower bound of every other centre's (the second best searched,
-    ``r_s - |x - x_m|`` for the first centre not searched, or ``reach_m - |x - x_m|`` past the list), less
-    1e-12 of the distances for rounding; a point that moves less than it keeps its nearest centre."""
+    ``|x - x_m| + best`` (none farther can be nearer; a margin of 1e-9 for rounding). The margin: the
+    point's distance to the boundary of the nearest centre's Voronoi cell (:func:`_voronoi_margin`); a point
+    that moves less than it keeps its nearest centre. ``reach`` (k,): each centre's list reach ``2 R``."""
     if m < 0:
         return -1, 0.0
     d0 = (x - c[m, 0]) ** 2 + (y - c[m, 1]) ** 2 + (z - c[m, 2]) ** 2
     if d0 >= r2[m]:
         return -1, 0.0
     s0 = math.sqrt(d0)
-    best, second, arg, reach = math.inf, math.inf, -1, math.inf
-    bound = reach_m - s0
+    best, arg, far = math.inf, -1, math.inf
     for s in range(near_start[m], near_start[m + 1]):
-        if near_r[s] > reach:
-            bound = near_r[s] - s0
+        if near_r[s] > far:
             break
         d = (x - near_c[s, 0]) ** 2 + (y - near_c[s, 1]) ** 2 + (z - near_c[s, 2]) ** 2
         if d < best or (d == best and near[s] < arg):
-            second = best
             best, arg = d, near[s]
-            reach = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
-        elif d < second:
-            second = d
-    d1 = math.sqrt(best)
-    d2 = min(math.sqrt(second), bound)
-    return arg, max(0.5 * (d2 - d1) - 1e-12 * (d1 + d2), 0.0)
+            far = (s0 + math.sqrt(best)) * (1.0 + 1e-9)
+    return arg, _voronoi_margin(x, y, z, arg, best, near_start, near, near_r, near_c, reach[arg])
+
+
+@njit(cache=True)
+def _voronoi_margin(x, y, z, a, da2, near_start, near, near_r, near_c, reach_a):
+    """The distance from the point to the boundary of centre ``a``'s Voronoi cell (``a`` its nearest, at squared
+    distance ``da2``), less 1e-12 of the scales for rounding, or 0: the bisector of ``a`` and a centre ``j`` at
+    ``D = |x_j - x_a|`` lies ``(d_j² - d_a²) / (2 D)`` from the point, at least ``D / 2 - d_a`` (the triangle
+    inequality). ``a``'s list (every centre within ``reach_a`` of it, by ``D``) is read until ``D / 2 - d_a``
+    reaches the least found; the centres past the list lie at least ``reach_a / 2 - d_a`` away.
+    Never less than half the gap between the nearest and second-nearest distances (``d_j + d_a >= D``)."""
+    sa = math.sqrt(da2)
+    g = 0.5 * reach_a - sa
+    for s in range(near_start[a], near_start[a + 1]):
+        dd = near_r[s]
+        if 0.5 * dd - sa >= g:
+            break
+        if near[s] == a:
+            continue
+        dj2 = (x - near_c[s, 0]) ** 2 + (y - near_c[s, 1]) ** 2 + (z - near_c[s, 2]) ** 2
+        t = (dj2 - da2) / (2.0 * dd)
+        if t < g:
+            g = t
+    return max(g - 1e-12 * (sa + reach_a), 0.0)
 
 
 @njit(parallel=True, cache=True)
@@ -208,10 +223,10 @@ def _nearest_tracked(p, ref, cell, margin, c, r2, near_start, near, near_r, near
                 out_margin[q] = margin[q]
                 continue
         hint = cell[q] if q < n_ref else -1
-        m, g = _certified_hint(x, y, z, hint, c, r2, near_start, near, near_r, near_c, reach[max(hint, 0)])
+        m, g = _certified_hint(x, y, z, hint, c, r2, near_start, near, near_r, near_c, reach)
         if m < 0:  # no hint, or the point beyond the hint's ball: the ring search, then the margin from there
             m = _ring_nearest(x, y, z, c, lo, h, dims, start, order)
-            m2, g = _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach[m])
+            m2, g = _certified_hint(x, y, z, m, c, r2, near_start, near, near_r, near_c, reach)
             if m2 != m:
                 g = 0.0
         out[q] = m

@@ -57,6 +57,12 @@ __all__ = ["DiffusionKernel", "DiffusionWeights", "SAFETY"]
 SAFETY = 0.75
 """The sweeps' pseudo-time step as a fraction of the positivity bound ``min_c V_c / sum_f w_f``."""
 
+MIN_SWEEPS = 3
+"""The fewest explicit sweeps of the split schedule (its kernel is a product of that many stencils)."""
+
+BLOCK_MAX = 16
+"""The most cells the stiff faces may join into one implicit block (dense ``s x s``)."""
+
 
 class DiffusionKernel:
     """The smoothing operator ``S = (I - delta M^-1 A)^m`` of a mesh (module docstring).
@@ -71,7 +77,7 @@ class DiffusionKernel:
     Attributes: ``n_sweeps`` (m), ``step`` (delta [m²]), ``bound`` (delta_+ [m²]), ``time`` (T [m²]).
     """
 
-    def __init__(self, cell_volume, owner, neighbour, weight, sigma: float):
+    def __init__(self, cell_volume, owner, neighbour, weight, sigma: float, split: bool = True):
         if not (np.isfinite(sigma) and sigma > 0):
             raise ValueError(f"sigma = {sigma!r} must be a finite number > 0 [m]")
         vol = np.ascontiguousarray(cell_volume, dtype=np.float64)
@@ -97,16 +103,21 @@ class DiffusionKernel:
         self.bound = float(np.min(vol[linked] / total[linked])) if linked.any() else math.inf
         # (a ratio that is an integer but for rounding takes that many sweeps, not one more)
         self.n_sweeps = 1 if not linked.any() else max(1, math.ceil(self.time / (SAFETY * self.bound) * (1 - 1e-12)))
+        self.n_stiff = 0
+        self.blocks = None
+        self._scratch = {}
+        stiff = None
+        if split:
+            found = split_schedule(vol, own, nb, w, self.time, self.n_sweeps)
+            if found is not None:
+                self.n_sweeps, stiff = found
+                self.n_stiff = int(stiff.sum())
         self.step = self.time / self.n_sweeps
-        # each cell's faces, in face order: (neighbour, delta w_f / V_c)
-        cells = np.concatenate([own, nb])
-        other = np.concatenate([nb, own])
-        face = np.concatenate([np.arange(len(w)), np.arange(len(w))])
-        order = np.lexsort((face, cells))
-        self.nb_start = np.zeros(k + 1, np.int64)
-        np.cumsum(np.bincount(cells, minlength=k), out=self.nb_start[1:])
-        self.nb_cell = np.ascontiguousarray(other[order])
-        self.nb_coef = np.ascontiguousarray(self.step * np.concatenate([w, w])[order] / vol[cells[order]])
+        loose = slice(None) if stiff is None else ~stiff
+        # each cell's explicit faces, in face order: (neighbour, delta w_f / V_c)
+        self.nb_start, self.nb_cell, self.nb_coef = _face_lists(vol, own[loose], nb[loose], w[loose], self.step)
+        if stiff is not None:
+            self.blocks = _Blocks(vol, own[stiff], nb[stiff], w[stiff], self.step)
 
     @classmethod
     def from_mesh(cls, mesh, sigma: float) -> "DiffusionKernel":
@@ -118,18 +129,13 @@ class DiffusionKernel:
 
     def smooth(self, phi) -> np.ndarray:
         """``S phi`` of an intensive cell field ``phi`` (k,) or (k, m); a new array of the same shape."""
-        f = np.array(phi, dtype=np.float64, order="C", copy=True)
+        f = np.asarray(phi, dtype=np.float64)
         if f.shape[0] != self.n_cells or f.ndim not in (1, 2):
             raise ValueError(f"a cell field must have shape ({self.n_cells},) or ({self.n_cells}, m), got {f.shape}")
-        f2 = f.reshape(self.n_cells, -1)
-        m = f2.shape[1]
-        if m % 4 >= 2:  # columns go four at a time (four chains of sums): pad two or three to four
-            f2 = np.concatenate([f2, np.zeros((self.n_cells, 4 - m % 4))], axis=1)
-        with threads_for(self.n_cells):
-            _dk.smooth(f2, self.nb_start, self.nb_cell, self.nb_coef, self.n_sweeps, np.empty_like(f2))
-        if f2.shape[1] != m:
-            f[...] = f2[:, :m].reshape(f.shape)
-        return f
+        m = 1 if f.ndim == 1 else f.shape[1]
+        buf = self._buffer(m)
+        buf[:, :m] = f.reshape(self.n_cells, m)
+        return self._finish(self._sweeps(buf), m, f.ndim)
 
     def spread(self, cell, values) -> np.ndarray:
         """``M S M^-1 P^T v``: per-grain ``values`` (n,) or (n, m) deposited into the grains' ``cell`` (n,) and
@@ -138,16 +144,154 @@ class DiffusionKernel:
         n = len(cell)
         if v.shape[0] != n or v.ndim not in (1, 2):
             raise ValueError(f"values must have shape ({n},) or ({n}, m), got {v.shape}")
-        v2 = v.reshape(n, v.shape[1] if v.ndim == 2 else 1)
-        q = np.empty((self.n_cells, v2.shape[1]))
-        _dk.deposit(np.ascontiguousarray(cell, dtype=np.int64), v2, q)
-        vol = self.cell_volume[:, None]
-        out = vol * self.smooth(q / vol)
-        return out[:, 0] if v.ndim == 1 else out
+        m = 1 if v.ndim == 1 else v.shape[1]
+        buf = self._buffer(m)
+        _dk.deposit_intensive(np.ascontiguousarray(cell, dtype=np.int64), v.reshape(n, m), self.cell_volume, buf)
+        _dk.times_volume(self._sweeps(buf), self.cell_volume)
+        return self._finish(buf, m, v.ndim)
+
+    def _buffer(self, m):
+        """A new (k, m') field of zeros: ``m' = m``, or the next multiple of four when two or three columns would
+        be left over (the sweeps take columns four at a time, in four chains of sums; zero padding stays zero)."""
+        return np.zeros((self.n_cells, m + 4 - m % 4 if m % 4 >= 2 else m))
+
+    def _sweeps(self, f2):
+        """``f2 <- S f2`` in place (k, m'); the scratch kept between calls of the same width."""
+        scratch = self._scratch.get(f2.shape[1])
+        if scratch is None:
+            scratch = self._scratch[f2.shape[1]] = np.empty_like(f2)
+        with threads_for(self.n_cells):
+            if self.blocks is None:
+                _dk.smooth(f2, self.nb_start, self.nb_cell, self.nb_coef, self.n_sweeps, scratch)
+            else:
+                b = self.blocks
+                _dk.smooth_split(f2, b.blk, b.grp_start, b.grp_cells, b.half_start, b.half, b.full_start, b.full,
+                                 self.nb_start, self.nb_cell, self.nb_coef, self.n_sweeps, scratch)
+        return f2
+
+    def _finish(self, buf, m, ndim):
+        if ndim == 1:
+            return buf[:, 0].copy()
+        return buf if buf.shape[1] == m else np.ascontiguousarray(buf[:, :m])
 
     def gather(self, cell, phi) -> np.ndarray:
         """``(S phi)`` at the grains' ``cell`` (n,): (n,) or (n, m)."""
         return self.smooth(phi)[cell]
+
+
+def _face_lists(vol, own, nb, w, step):
+    """Each cell's faces in face order, CSR: ``(start (k+1,), neighbour, step w_f / V_c)``."""
+    k = len(vol)
+    cells = np.concatenate([own, nb])
+    other = np.concatenate([nb, own])
+    face = np.concatenate([np.arange(len(w)), np.arange(len(w))])
+    order = np.lexsort((face, cells))
+    start = np.zeros(k + 1, np.int64)
+    np.cumsum(np.bincount(cells, minlength=k), out=start[1:])
+    return (start, np.ascontiguousarray(other[order]),
+            np.ascontiguousarray(step * np.concatenate([w, w])[order] / vol[cells[order]]))
+
+
+def _stiffness(vol, own, nb, w):
+    """A face's stiffness ``w_f / min(V_o, V_n)`` [1/m²]: the larger of its two cells' diagonal terms."""
+    return w / np.minimum(vol[own], vol[nb])
+
+
+def split_schedule(vol, own, nb, w, time, n_explicit):
+    """The fewest sweeps ``m`` (``MIN_SWEEPS <= m < n_explicit``) for which the faces stiffer than some
+    threshold, taken implicitly, leave the other faces under the positivity bound of ``delta = time / m``
+    and join the cells in groups of at most ``BLOCK_MAX``: ``(m, stiff (n_f,) bool)``, or None (no such m:
+    the explicit schedule of ``n_explicit`` sweeps)."""
+    k = len(vol)
+    if len(w) == 0 or n_explicit <= MIN_SWEEPS:
+        return None
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    stiffness = _stiffness(vol, own, nb, w)
+    order = np.argsort(-stiffness, kind="stable")
+    for m in range(MIN_SWEEPS, n_explicit):
+        cap = SAFETY * vol * m / time  # sum_f w_f over a cell's explicit faces may reach this
+        # the fewest stiffest faces: the explicit sums fall as the threshold does (bisection on the count)
+        lo, hi = 0, len(w)
+        while lo < hi:
+            mid = (lo + hi) // 2
+            loose = np.ones(len(w), bool)
+            loose[order[:mid]] = False
+            tot = np.bincount(own[loose], w[loose], minlength=k) + np.bincount(nb[loose], w[loose], minlength=k)
+            if np.all(tot <= cap * (1 - 1e-12)):
+                hi = mid
+            else:
+                lo = mid + 1
+        stiff = np.zeros(len(w), bool)
+        stiff[order[:lo]] = True
+        # ties: a face as stiff as the last one taken is taken too (the set depends on the values, not the order)
+        if lo:
+            stiff |= stiffness >= stiffness[order[lo - 1]]
+        graph = coo_matrix((np.ones(int(stiff.sum())), (own[stiff], nb[stiff])), shape=(k, k))
+        _, label = connected_components(graph, directed=False)
+        if np.bincount(label).max() <= BLOCK_MAX:
+            return m, stiff
+    return None
+
+
+class _Blocks:
+    """The implicit half-step ``Z_h = (M + (delta/2) A_s)^-1 M`` of the stiff faces' Laplacian ``A_s``, block by
+    block (the groups of cells the stiff faces join), and ``Z_2 = Z_h Z_h``; ``M Z`` symmetrised, so each
+    block is M-self-adjoint to rounding. ``grp_start``/``grp_cells``: every cell in one group (single cells
+    too), the groups in the order of their first cell; ``half``/``full``: each group's ``s x s`` block
+    row-major at ``half_start``/``full_start`` (a single cell's block is 1, never read)."""
+
+    def __init__(self, vol, own, nb, w, step):
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        k = len(vol)
+        graph = coo_matrix((np.ones(len(w)), (own, nb)), shape=(k, k))
+        n, label = connected_components(graph, directed=False)
+        first = np.full(n, k)
+        np.minimum.at(first, label, np.arange(k))
+        rank = np.empty(n, np.int64)
+        rank[np.argsort(first, kind="stable")] = np.arange(n)
+        label = rank[label]  # groups in the order of their first cell
+        self.grp_cells = np.ascontiguousarray(np.argsort(label, kind="stable"))
+        size = np.bincount(label, minlength=n)
+        self.grp_start = np.zeros(n + 1, np.int64)
+        np.cumsum(size, out=self.grp_start[1:])
+        self.half_start = np.zeros(n, np.int64)
+        np.cumsum((size * size)[:-1], out=self.half_start[1:])
+        self.full_start = self.half_start
+        half = np.ones(int((size * size).sum()))
+        full = np.ones_like(half)
+        local = np.empty(k, np.int64)
+        face_grp = label[own]
+        face_order = np.argsort(face_grp, kind="stable")
+        face_at = np.searchsorted(face_grp[face_order], np.arange(n + 1))
+        for g in np.flatnonzero(size > 1):
+            cells = self.grp_cells[self.grp_start[g]:self.grp_start[g + 1]]
+            s = len(cells)
+            local[cells] = np.arange(s)
+            f = face_order[face_at[g]:face_at[g + 1]]
+            a = np.zeros((s, s))
+            i, j = local[own[f]], local[nb[f]]
+            np.add.at(a, (i, j), -w[f])
+            np.add.at(a, (j, i), -w[f])
+            np.add.at(a, (i, i), w[f])
+            np.add.at(a, (j, j), w[f])
+            v = vol[cells]
+            mz = np.linalg.solve(np.diag(v) + 0.5 * step * a, np.diag(v)) * v[:, None]  # M Z_h = M (M + .)^-1 M
+            mz = 0.5 * (mz + mz.T)
+            mz2 = mz @ (mz / v[:, None])  # M Z_h Z_h
+            mz2 = 0.5 * (mz2 + mz2.T)
+            o = self.half_start[g]
+            half[o:o + s * s] = (mz / v[:, None]).ravel()
+            full[o:o + s * s] = (mz2 / v[:, None]).ravel()
+        if half.size and half.min() < 0 or full.size and full.min() < 0:  # an M-matrix's inverse: never
+            raise ArithmeticError("a block of the stiff faces' implicit step has a negative entry")
+        self.half, self.full = half, full
+        self.blk = np.flatnonzero(size > 1).astype(np.int64)
+        self.n_blocks = len(self.blk)
+        self.largest = int(size.max())
 
 
 class DiffusionWeights:
