@@ -394,6 +394,7 @@ class VolumeModel:
         self.spread_kind = spread
         self.diffusion = None
         self._su = None  # (U, S U) of the last smoothing of the solver's velocity (diffusion kernel)
+        self._volumes = None  # (radius, 4/3 pi r³) of the last call (diffusion kernel)
         if spread == "diffusion":
             m = solver.mesh
             self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
@@ -492,7 +493,7 @@ class VolumeModel:
     def _diffusion_exchange(self, x, u_p, radius, rho_f, mu_f, floor, track) -> DiffusionExchange:
         n, kern, vc = len(x), self.diffusion, self.cell_volume
         own, track = self._own_cells(x, track)
-        volume = 4.0 / 3.0 * np.pi * radius ** 3  # numpy's, as the general path's
+        volume = self._grain_volumes(radius)
         # each operation as the general path does it (Simulation.couple through DiffusionWeights); the smoothing
         # is column by column and deterministic, so columns together or apart, or S U kept from the last
         # kernel_forces, give the same bits
@@ -500,12 +501,21 @@ class VolumeModel:
         alpha = np.clip(1.0 - solid / vc, floor, 1.0)
         seen_alpha = kern.smooth(alpha)
         seen_u = self._smoothed_velocity()
-        k, ku = np.empty(n), np.empty((n, 3))
+        kq = np.empty((n, 4))  # K and K u_p side by side: the four columns of one spread
         with _threads_for(n):  # W alpha = (S alpha)[own] exactly
-            _kx.kernel_drag(*_unit_rows(own), seen_alpha, seen_u, u_p, radius, rho_f, mu_f, k, ku)
-        src = kern.spread(own, np.column_stack([k, ku]))
-        return DiffusionExchange(own, alpha, k, src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
+            _kx.kernel_drag(*_unit_rows(own), seen_alpha, seen_u, u_p, radius, rho_f, mu_f, kq[:, 0], kq[:, 1:])
+        src = kern.spread(own, kq)
+        return DiffusionExchange(own, alpha, kq[:, 0].copy(), src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
                                  DiffusionWeights(kern, own), track)
+
+    def _grain_volumes(self, radius):
+        """``4/3 pi r³`` (numpy's, as the general path's), kept while the radii are the same to the bit."""
+        last = self._volumes
+        if last is None or last[0].shape != radius.shape or not np.array_equal(last[0], radius):
+            volume = 4.0 / 3.0 * np.pi * radius ** 3
+            volume.flags.writeable = False  # handed out again next call
+            last = self._volumes = (np.array(radius, dtype=np.float64), volume)
+        return last[1]
 
     def kernel_forces(self, ex: KernelExchange | DiffusionExchange, u_p, *, rho_f: float, gravity):
         """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force
