@@ -482,11 +482,12 @@ class VolumeModel:
         return KernelExchange(own, alpha, k, implicit, explicit, volume, (start, used, cols, w), cand)
 
     def _smoothed_velocity(self):
-        """``S U`` of the solver's velocity now, from the last call's if ``U`` is the same to the bit."""
+        """``S U`` of the solver's velocity now, from the last call's if ``U`` is the same to the bit: (k, 4), the
+        fourth column zero (the sweeps' padding; the passes over grains read the first three)."""
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
         last = self._su
         if last is None or last[0].shape != u.shape or not np.array_equal(last[0], u):
-            last = (u.copy(), self.diffusion.smooth(u))
+            last = (u.copy(), self.diffusion.smooth(u, padded=True))  # (k, 4): S U and a zero column
             self._su = last
         return last[1]
 

@@ -214,8 +214,8 @@ def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
     assert flat.n_sweeps == 9 and flat.blocks is None
     assert kern.n_sweeps == MIN_SWEEPS == 3
     assert kern.n_stiff == nx * ny * (nz - 1) and kern.blocks.n_blocks == nx * ny and kern.blocks.largest == nz
-    # the dense operator, built here from its definition: S = Z_h X (Z_h² X)^(m-1) Z_h,
-    # X = I - delta M^-1 A_loose, Z_h = (M + delta/2 A_stiff)^-1 M
+    # the dense operator, built here from its definition: S = X (Z X)^(m-1),
+    # X = I - delta M^-1 A_loose, Z = exp(-T/(m-1) M^-1 A_stiff)
     k, d = len(vol), kern.step
     stiff = w > 1e-3
     lap = {}
@@ -227,10 +227,12 @@ def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
         lap[name] = a
     mass = np.diag(vol)
     x = np.eye(k) - d * lap["loose"] / vol[:, None]
-    zh = np.linalg.solve(mass + 0.5 * d * lap["stiff"], mass)
-    s = zh
-    for sweep in range(kern.n_sweeps):
-        s = (zh if sweep == kern.n_sweeps - 1 else zh @ zh) @ x @ s
+    from scipy.linalg import expm
+
+    z = expm(-kern.time / (kern.n_sweeps - 1) * lap["stiff"] / vol[:, None])
+    s = x
+    for _ in range(kern.n_sweeps - 1):
+        s = x @ z @ s
     rng = np.random.default_rng(3)
     phi = rng.normal(size=(k, 4))
     assert np.abs(kern.smooth(phi) - s @ phi).max() < 1e-13 * np.abs(phi).max()

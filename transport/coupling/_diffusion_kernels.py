@@ -10,10 +10,10 @@
   each sweep a parallel pass over cells writing only its own cell from the last sweep's field (two
   buffers): one writer per cell, the same order of the sums, so the same bits at any thread count. The
   difference form keeps a uniform field uniform to the bit (``phi_c - phi_N = 0`` exactly).
-- :func:`smooth_split`: the split schedule ``Z_h X Z_2 X ... Z_2 X Z_h`` (``diffusion.py``, "Stiff faces
-  implicit"): ``X`` an explicit sweep over the other faces and ``Z`` a dense block per group of cells joined
-  by stiff faces, in difference form too (``phi'_c = phi_c + sum_j Z_cj (phi_j - phi_c)``, ``j`` over the
-  block's other cells in block order), one writer per cell: the same bits at any thread count.
+- :func:`smooth_split`: the split schedule ``X Z X ... Z X`` (``diffusion.py``, "stiff faces implicit"):
+  ``X`` an explicit sweep over the other faces and ``Z`` a dense block per group of cells joined by stiff
+  faces, in difference form too (``phi'_c = phi_c + sum_j Z_cj (phi_j - phi_c)``, ``j`` over the block's
+  other cells in block order), one writer per cell: the same bits at any thread count.
 """
 
 from __future__ import annotations
@@ -198,39 +198,33 @@ def _block(src, dst, cells, a, s, mat, o):
 
 
 @njit(parallel=True, cache=True)
-def _blocks(phi, stash, blk, grp_start, grp_cells, mat_start, mat):
-    """``phi <- Z phi`` in place: each block ``blk`` (group numbers) copies its cells to ``stash``, then writes
-    them from there; the single cells (``Z = 1``) are not touched."""
-    m = phi.shape[1]
-    for t in prange(blk.shape[0]):
-        g = blk[t]
+def _pass_zx(src, tmp, dst, grp_start, grp_cells, mat_start, mat, nb_start, nb_cell, nb_coef):
+    """``dst = Z X src``, group by group (a single cell, or a block of cells joined by stiff faces), each
+    writing only its own cells: a single cell's ``X`` straight into ``dst`` (its ``Z`` is 1); a block's into
+    ``tmp``, then ``Z`` from there."""
+    for g in prange(grp_start.shape[0] - 1):
         a, b = grp_start[g], grp_start[g + 1]
-        for r in range(a, b):
-            c = grp_cells[r]
-            for j in range(m):
-                stash[c, j] = phi[c, j]
-        _block(stash, phi, grp_cells, a, b - a, mat, mat_start[g])
+        if b - a == 1:
+            _explicit_row(src, grp_cells[a], nb_start, nb_cell, nb_coef, dst)
+        else:
+            for r in range(a, b):
+                _explicit_row(src, grp_cells[r], nb_start, nb_cell, nb_coef, tmp)
+            _block(tmp, dst, grp_cells, a, b - a, mat, mat_start[g])
 
 
 @njit(cache=True)
-def smooth_split(phi, blk, grp_start, grp_cells, half_start, half, full_start, full, nb_start, nb_cell, nb_coef,
-                 n_sweeps, scratch):
-    """``phi`` (k, m) <- ``Z_h X Z_2 X ... Z_2 X Z_h phi`` (``n_sweeps`` explicit sweeps ``X`` of :func:`_sweep` /
-    :func:`_sweep_one` over the faces ``nb_*``; ``Z_h`` the blocks ``half`` at ``half_start``, ``Z_2 = Z_h Z_h``
-    the blocks ``full``, in place); ``scratch`` (k, m), overwritten."""
-    one = phi.shape[1] == 1
-    _blocks(phi, scratch, blk, grp_start, grp_cells, half_start, half)
+def smooth_split(phi, grp_start, grp_cells, mat_start, mat, nb_start, nb_cell, nb_coef, n_sweeps, scratch, tmp):
+    """``phi`` (k, m) <- ``X Z X ... Z X phi``: ``n_sweeps`` explicit sweeps ``X`` over the faces ``nb_*`` with
+    the blocks ``Z`` (``mat`` at ``mat_start``) between them; ``n_sweeps - 1`` passes of :func:`_pass_zx`,
+    then one of :func:`_sweep` / :func:`_sweep_one`; ``scratch``, ``tmp`` (k, m), overwritten."""
     src, dst = phi, scratch
-    for s in range(n_sweeps):
-        if one:
-            _sweep_one(src, nb_start, nb_cell, nb_coef, dst)
-        else:
-            _sweep(src, nb_start, nb_cell, nb_coef, dst)
-        if s == n_sweeps - 1:
-            _blocks(dst, src, blk, grp_start, grp_cells, half_start, half)
-        else:
-            _blocks(dst, src, blk, grp_start, grp_cells, full_start, full)
+    for _ in range(n_sweeps - 1):
+        _pass_zx(src, tmp, dst, grp_start, grp_cells, mat_start, mat, nb_start, nb_cell, nb_coef)
         src, dst = dst, src
+    if phi.shape[1] == 1:
+        _sweep_one(src, nb_start, nb_cell, nb_coef, dst)
+    else:
+        _sweep(src, nb_start, nb_cell, nb_coef, dst)
     if n_sweeps % 2 == 1:  # the result sits in scratch
         k, m = phi.shape
         for c in range(k):

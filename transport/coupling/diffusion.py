@@ -116,8 +116,8 @@ class DiffusionKernel:
         loose = slice(None) if stiff is None else ~stiff
         # each cell's explicit faces, in face order: (neighbour, delta w_f / V_c)
         self.nb_start, self.nb_cell, self.nb_coef = _face_lists(vol, own[loose], nb[loose], w[loose], self.step)
-        if stiff is not None:
-            self.blocks = _Blocks(vol, own[stiff], nb[stiff], w[stiff], self.step)
+        if stiff is not None:  # m - 1 block steps between the m sweeps carry the stiff faces' time T
+            self.blocks = _Blocks(vol, own[stiff], nb[stiff], w[stiff], self.time / (self.n_sweeps - 1))
 
     @classmethod
     def from_mesh(cls, mesh, sigma: float) -> "DiffusionKernel":
@@ -127,15 +127,16 @@ class DiffusionKernel:
         return cls(mesh.cell_volume, mesh.owner[:ni], mesh.neighbour, mesh.face_mag[:ni] / np.sqrt(np.einsum(
             "ij,ij->i", d, d)), sigma)
 
-    def smooth(self, phi) -> np.ndarray:
-        """``S phi`` of an intensive cell field ``phi`` (k,) or (k, m); a new array of the same shape."""
+    def smooth(self, phi, padded: bool = False) -> np.ndarray:
+        """``S phi`` of an intensive cell field ``phi`` (k,) or (k, m); a new array of the same shape, or with
+        ``padded`` (k, m') as the sweeps ran it, ``m' >= m`` (:meth:`_buffer`), the columns past ``m`` zero."""
         f = np.asarray(phi, dtype=np.float64)
         if f.shape[0] != self.n_cells or f.ndim not in (1, 2):
             raise ValueError(f"a cell field must have shape ({self.n_cells},) or ({self.n_cells}, m), got {f.shape}")
         m = 1 if f.ndim == 1 else f.shape[1]
         buf = self._buffer(m)
         buf[:, :m] = f.reshape(self.n_cells, m)
-        return self._finish(self._sweeps(buf), m, f.ndim)
+        return self._sweeps(buf) if padded else self._finish(self._sweeps(buf), m, f.ndim)
 
     def spread(self, cell, values) -> np.ndarray:
         """``M S M^-1 P^T v``: per-grain ``values`` (n,) or (n, m) deposited into the grains' ``cell`` (n,) and
@@ -165,8 +166,11 @@ class DiffusionKernel:
                 _dk.smooth(f2, self.nb_start, self.nb_cell, self.nb_coef, self.n_sweeps, scratch)
             else:
                 b = self.blocks
-                _dk.smooth_split(f2, b.blk, b.grp_start, b.grp_cells, b.half_start, b.half, b.full_start, b.full,
-                                 self.nb_start, self.nb_cell, self.nb_coef, self.n_sweeps, scratch)
+                tmp = self._scratch.get(-f2.shape[1])
+                if tmp is None:
+                    tmp = self._scratch[-f2.shape[1]] = np.empty_like(f2)
+                _dk.smooth_split(f2, b.grp_start, b.grp_cells, b.mat_start, b.mat, self.nb_start, self.nb_cell,
+                                 self.nb_coef, self.n_sweeps, scratch, tmp)
         return f2
 
     def _finish(self, buf, m, ndim):
@@ -236,13 +240,14 @@ def split_schedule(vol, own, nb, w, time, n_explicit):
 
 
 class _Blocks:
-    """The implicit half-step ``Z_h = (M + (delta/2) A_s)^-1 M`` of the stiff faces' Laplacian ``A_s``, block by
-    block (the groups of cells the stiff faces join), and ``Z_2 = Z_h Z_h``; ``M Z`` symmetrised, so each
-    block is M-self-adjoint to rounding. ``grp_start``/``grp_cells``: every cell in one group (single cells
-    too), the groups in the order of their first cell; ``half``/``full``: each group's ``s x s`` block
-    row-major at ``half_start``/``full_start`` (a single cell's block is 1, never read)."""
+    """The exact diffusion ``Z = exp(-tau M^-1 A_s)`` along the stiff faces (``A_s`` their Laplacian) for a
+    pseudo-time ``tau``, block by block (the groups of cells the stiff faces join), from the eigenvectors of
+    ``M^-1/2 A_s M^-1/2``; ``M Z`` symmetrised, so each block is M-self-adjoint to rounding.
+    ``grp_start``/``grp_cells``: every cell in one group (single cells too), the groups in the order of their
+    first cell; ``mat``: each group's ``s x s`` block row-major at ``mat_start`` (a single cell's is 1, never
+    read)."""
 
-    def __init__(self, vol, own, nb, w, step):
+    def __init__(self, vol, own, nb, w, tau):
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import connected_components
 
@@ -258,11 +263,9 @@ class _Blocks:
         size = np.bincount(label, minlength=n)
         self.grp_start = np.zeros(n + 1, np.int64)
         np.cumsum(size, out=self.grp_start[1:])
-        self.half_start = np.zeros(n, np.int64)
-        np.cumsum((size * size)[:-1], out=self.half_start[1:])
-        self.full_start = self.half_start
-        half = np.ones(int((size * size).sum()))
-        full = np.ones_like(half)
+        self.mat_start = np.zeros(n, np.int64)
+        np.cumsum((size * size)[:-1], out=self.mat_start[1:])
+        mat = np.ones(int((size * size).sum()))
         local = np.empty(k, np.int64)
         face_grp = label[own]
         face_order = np.argsort(face_grp, kind="stable")
@@ -279,18 +282,14 @@ class _Blocks:
             np.add.at(a, (i, i), w[f])
             np.add.at(a, (j, j), w[f])
             v = vol[cells]
-            mz = np.linalg.solve(np.diag(v) + 0.5 * step * a, np.diag(v)) * v[:, None]  # M Z_h = M (M + .)^-1 M
-            mz = 0.5 * (mz + mz.T)
-            mz2 = mz @ (mz / v[:, None])  # M Z_h Z_h
-            mz2 = 0.5 * (mz2 + mz2.T)
-            o = self.half_start[g]
-            half[o:o + s * s] = (mz / v[:, None]).ravel()
-            full[o:o + s * s] = (mz2 / v[:, None]).ravel()
-        if half.size and half.min() < 0 or full.size and full.min() < 0:  # an M-matrix's inverse: never
-            raise ArithmeticError("a block of the stiff faces' implicit step has a negative entry")
-        self.half, self.full = half, full
-        self.blk = np.flatnonzero(size > 1).astype(np.int64)
-        self.n_blocks = len(self.blk)
+            r = np.sqrt(v)
+            lam, vec = np.linalg.eigh(a / r[:, None] / r[None, :])  # M^-1/2 A M^-1/2, symmetric
+            lam = np.maximum(lam, 0.0)
+            mz = (r[:, None] * vec) @ (np.exp(-tau * lam)[:, None] * (r[:, None] * vec).T)  # M exp(-tau M^-1 A)
+            mz = np.maximum(0.5 * (mz + mz.T), 0.0)  # symmetric; rounding's -1e-18 to 0 (an exact kernel is >= 0)
+            mat[self.mat_start[g]:self.mat_start[g] + s * s] = (mz / v[:, None]).ravel()
+        self.mat = mat
+        self.n_blocks = int(np.sum(size > 1))
         self.largest = int(size.max())
 
 
