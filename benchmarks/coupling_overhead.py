@@ -2,13 +2,17 @@
 
     python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume]
                                            [--spread cell|gaussian|diffusion] [--sub-steps 10]
+                                           [--state suspension|bed]
 
 ``--spread``: the gap model's ``cell`` (default) or ``gaussian``; the volume model's ``gaussian`` (default)
 or ``diffusion`` (``[fluid] spread``).
 
 The quick example's fracture (``examples/quick_90deg_jrc31.toml``, main 100 x 20 x 2 mm) with planar
 walls, so that ``n`` grains of 0.4 mm fit at random in the main fracture (random sequential addition,
-solid fraction about 0.24 of the box they are placed in); the volume model runs on the layered mesh
+solid fraction about 0.28 of the box they are placed in: a suspension, few contacts; ``--state bed`` lets
+them settle first under gravity, DEM alone, until 99 % of them are slower than 1 cm/s, those that leave
+through the open ends removed: a packed bed, the state most of a run's grains end in, where each DEM step
+costs more); the volume model runs on the layered mesh
 (4 layers, 2 mm in-plane). After 5 warm-up fluid steps, times each part of ``Simulation.step`` over
 ``--steps`` fluid steps (``--sub-steps`` DEM steps each, default 10 as in the quick example; the 3-D runs
 of docs/gap_model.md take 25), median per fluid step: ``couple()`` (grains located,
@@ -55,6 +59,24 @@ def config(model: str, spread: str, sub_steps: int = 10):
         return load_config(path)
 
 
+def settle(sim, *, chunk: int = 2000, limit: int = 200_000, speed: float = 0.01):
+    """Run the DEM alone (no fluid forces) until 99 % of the grains are slower than ``speed`` [m/s] (a few
+    roll on along the planar floor), in chunks of ``chunk`` steps, at most ``limit``, removing the grains that
+    left through the open ends (as the run does); prints the steps, the time, the grains left, the 99th
+    percentile of the speeds and the bed's top (of the heights)."""
+    dem, t0, steps = sim.dem, time.perf_counter(), 0
+    while steps < limit:
+        dem.run(chunk)
+        sim._remove_exited()
+        steps += chunk
+        if np.percentile(np.sqrt((dem.vel ** 2).sum(axis=1)), 99) < speed:
+            break
+    top = np.percentile(dem.pos[:, 2], 99)
+    print(f"settled: {steps} DEM steps in {time.perf_counter() - t0:.0f} s, {dem.n} grains left, 99th "
+          f"percentile speed {np.percentile(np.sqrt((dem.vel ** 2).sum(axis=1)), 99):.2g} m/s, bed top "
+          f"{top * 1e3:.2f} mm")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20000)
@@ -63,6 +85,8 @@ def main(argv=None):
     ap.add_argument("--spread", choices=("cell", "gaussian", "diffusion"), default=None,
                     help="gap: cell (default) or gaussian; volume: gaussian (default) or diffusion")
     ap.add_argument("--sub-steps", type=int, default=10, help="DEM steps per fluid step (default 10)")
+    ap.add_argument("--state", choices=("suspension", "bed"), default="suspension",
+                    help="grains at random (default) or settled into a bed first")
     args = ap.parse_args(argv)
     if args.spread is None:
         args.spread = "cell" if args.model == "gap" else "gaussian"
@@ -74,6 +98,8 @@ def main(argv=None):
     pos = random_fill(lo, hi, np.full(args.n, r), rng=rng)
     zeros = np.zeros((args.n, 3))
     sim.dem.insert_spheres(pos, zeros, zeros, np.full(args.n, r))
+    if args.state == "bed":
+        settle(sim)
     # the grains appear at once: start the fluid from the steady flow through them (a step from the clean
     # fluid would carry the whole change of void fraction as a displacement flux)
     sim.couple()
@@ -94,7 +120,7 @@ def main(argv=None):
             for name, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
                 parts[name].append(dt)
     med = {k: statistics.median(v) for k, v in parts.items()}
-    print(f"{sim.dem.n_grains} grains of {2 * r * 1e3:g} mm, {sim.fluid.n_cells} fluid cells ({args.model}"
+    print(f"{sim.dem.n_grains} grains of {2 * r * 1e3:g} mm ({args.state}), {sim.fluid.n_cells} fluid cells ({args.model}"
           f", {args.spread}), {sim.n_sub} DEM steps per fluid step; "
           f"median of {args.steps} fluid steps:\n")
     print("| part | time per fluid step [ms] |")
