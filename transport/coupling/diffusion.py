@@ -52,7 +52,7 @@ import numpy as np
 from ..dem.engine import threads_for
 from . import _diffusion_kernels as _dk
 
-__all__ = ["DiffusionKernel", "DiffusionWeights", "SAFETY"]
+__all__ = ["DiffusionKernel", "DiffusionWeights", "SAFETY", "anisotropic_weights"]
 
 SAFETY = 0.75
 """The sweeps' pseudo-time step as a fraction of the positivity bound ``min_c V_c / sum_f w_f``."""
@@ -179,3 +179,42 @@ class _Spread:
 
     def __matmul__(self, values):
         return self.w.kernel.spread(self.w.cell, values)
+
+
+def anisotropic_weights(face_mag, delta, owner, neighbour, gap_normal, ratio: float) -> np.ndarray:
+    """Two-point face weights of the diffusivity ``D = I - (1 - ratio) g g^T``: wide in the fracture plane,
+    narrow across the gap (``g`` the local gap normal), for :class:`DiffusionKernel`'s ``weight``.
+
+    ``w_f = (n_f . D_f . n_f) |S_f| / |d_f|`` with ``n_f = d_f / |d_f|`` the owner-to-neighbour direction
+    (not the face normal: the direction the two-point flux differences along) and ``D_f`` the mean of the
+    owner's and the neighbour's tensors, ``n_f . D_f . n_f = 1 - (1 - ratio) ((n_f . g_P)² + (n_f . g_N)²) / 2``
+    (the sign of ``g`` does not matter). Run for the kernel's ``T = sigma² / 2`` the variance is ``sigma²`` in
+    the plane and ``ratio sigma²`` across: on a uniform box with ``g`` along an axis the across faces carry
+    ``ratio`` times the weight, the sweep's stencil has second moment ``2 ratio delta`` across and ``2 delta``
+    along the plane, so ``ratio = (sigma_across / sigma)²`` (the module docstring's argument per axis). On faces
+    oblique to ``g`` the two-point flux of a tensor is not consistent (no cross-diffusion term); it stays
+    positive, symmetric and conservative, which is what the kernel's sums and positivity need.
+
+    Parameters
+    ----------
+    face_mag : (n_f,) float64 [m²], ``|S_f|`` of the internal faces
+    delta : (n_f, 3) float64 [m], ``d_f = x_N - x_P``
+    owner, neighbour : (n_f,) int, the two cells of each face
+    gap_normal : (k, 3) float64, the unit gap normal of each cell [-]
+    ratio : float, ``(sigma_across / sigma)²`` in (0, 1]; 1 gives the isotropic ``|S_f| / |d_f|``
+
+    Returns
+    -------
+    (n_f,) float64 [m], > 0
+    """
+    if not (np.isfinite(ratio) and 0 < ratio <= 1):
+        raise ValueError(f"ratio = {ratio!r} must lie in (0, 1] (sigma_across² / sigma²)")
+    mag = np.asarray(face_mag, dtype=np.float64).reshape(-1)
+    d = np.asarray(delta, dtype=np.float64).reshape(-1, 3)
+    g = np.asarray(gap_normal, dtype=np.float64).reshape(-1, 3)
+    if not np.allclose(np.einsum("ij,ij->i", g, g), 1.0, atol=1e-9):
+        raise ValueError("gap_normal must hold unit vectors")
+    dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+    n = d / dist[:, None]
+    cos2 = 0.5 * (np.einsum("ij,ij->i", n, g[owner]) ** 2 + np.einsum("ij,ij->i", n, g[neighbour]) ** 2)
+    return (1.0 - (1.0 - ratio) * cos2) * mag / dist
