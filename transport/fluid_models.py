@@ -54,7 +54,8 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from .coupling import _kernel_exchange as _kx
-from .coupling.diffusion import DiffusionKernel, DiffusionWeights
+from .coupling.diffusion import DiffusionKernel, DiffusionWeights, anisotropic_weights
+from .coupling.gap_normal import mesh_gap_normals
 from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_slots, kernel_balance, kernel_candidates,
                                 kernel_grid, kernel_locate, kernel_weights, momentum_split, packed_rows)
 from .dem.engine import threads_for as _threads_for
@@ -361,7 +362,7 @@ class VolumeModel:
     implicit_drag = True
 
     def __init__(self, solver, *, kernel_width: float, kernel: str = "balanced", skin: float | None = None,
-                 spread: str = "gaussian"):
+                 spread: str = "gaussian", kernel_width_across: float | None = None):
         """``kernel_width`` [m]: the standard deviation sigma of the Gaussian that spreads each grain's volume
         and force over the cells near it and gathers the fluid at the grain (a few grain radii, so cells may
         be smaller than a grain); the kernel of ``transport.coupling.exchange``, as ``TwoWayCoupling``'s.
@@ -372,7 +373,10 @@ class VolumeModel:
         ``spread``: ``"gaussian"`` (the above) or ``"diffusion"``: each grain into its cell (the nearest
         centre), the cell fields smoothed by diffusion for ``T = kernel_width² / 2``, zero flux at every
         boundary (``transport.coupling.diffusion``; ``kernel`` and ``skin`` are the Gaussian's: a uniform
-        field stays uniform at walls by construction, and there are no candidate lists)."""
+        field stays uniform at walls by construction, and there are no candidate lists).
+        ``kernel_width_across`` [m] (diffusion only; None: isotropic): the kernel's standard deviation across
+        the gap, in (0, kernel_width]; the diffusivity ``I - (1 - ε) g g^T``, ``ε = (across / width)²``, with
+        ``g`` each cell's gap normal (``coupling.gap_normal``, ``coupling.diffusion.anisotropic_weights``)."""
         if spread not in VOLUME_SPREADS:
             raise ValueError(f"spread = {spread!r} must be one of {VOLUME_SPREADS}")
         if not (np.isfinite(kernel_width) and kernel_width > 0):
@@ -383,6 +387,13 @@ class VolumeModel:
         self.skin = float(skin)
         if kernel not in KERNELS:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
+        if kernel_width_across is not None:
+            if spread != "diffusion":
+                raise ValueError(f"kernel_width_across = {kernel_width_across!r} is for spread = 'diffusion', not "
+                                 f"{spread!r}")
+            if not (np.isfinite(kernel_width_across) and 0 < kernel_width_across <= kernel_width):
+                raise ValueError(f"kernel_width_across = {kernel_width_across!r} must lie in (0, kernel_width = "
+                                 f"{kernel_width!r}] [m]")
         if spread == "diffusion" and kernel != "balanced":
             raise ValueError(f"kernel = {kernel!r} is for spread = 'gaussian' (the diffusion kernel keeps a uniform "
                              "field uniform at walls by construction)")
@@ -392,11 +403,18 @@ class VolumeModel:
         self.kernel_width = float(kernel_width)
         self.kernel = kernel
         self.spread_kind = spread
+        self.kernel_width_across = None if kernel_width_across is None else float(kernel_width_across)
         self.diffusion = None
         self._su = None  # (U, S U) of the last smoothing of the solver's velocity (diffusion kernel)
         if spread == "diffusion":
             m = solver.mesh
-            self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
+            if kernel_width_across is None:
+                self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
+            else:
+                ni = m.n_internal_faces
+                w = anisotropic_weights(m.face_mag[:ni], m.delta[:ni], m.owner[:ni], m.neighbour,
+                                        mesh_gap_normals(m), (self.kernel_width_across / self.kernel_width) ** 2)
+                self.diffusion = DiffusionKernel(m.cell_volume, m.owner[:ni], m.neighbour, w, self.kernel_width)
             # the grains' cells: bins of about a cell (the ring search stops after one or two rings)
             self._cells = CentreGrid(m.cell_centre, float(np.cbrt(np.mean(m.cell_volume))))
             return

@@ -37,6 +37,7 @@ __all__ = [
     "InjectionConfig",
     "OutputsConfig",
     "MetricsConfig",
+    "KERNEL_DIAMETERS",
     "RunConfig",
     "load_config",
     "parse_config",
@@ -44,6 +45,8 @@ __all__ = [
 
 # roughfrac.walls.WALL_KINDS, repeated (transport does not import roughfrac; a test compares them)
 WALL_KINDS = ("gaussian", "planar", "pyramid-horizontal", "pyramid-vertical", "pyramid-checkerboard", "pyramid-random")
+KERNEL_DIAMETERS = 1.5
+"""The coupling kernel's width (its standard deviation) in diameters of the smallest grain (the runner's)."""
 JRC_MAX = 85.2671  # the Xie–Pariseau coefficient: JRC = 85.2671 (D - 1)^0.5679 reaches it at D = 2
 
 
@@ -209,7 +212,10 @@ class FluidConfig:
     ``"brinkman"`` (the Brinkman slot of the grains' drag per unit volume: friction ``(12 μ/b²) φ(λ)``
     and the Brinkman profile, docs/gap_model.md); ``gap_edges``: ``"free_slip"`` (no in-plane viscous
     stress, default) or ``"no_slip"`` (the in-plane viscous stress ``μ ∇²ū`` with no-slip wall edges: the
-    floor and ceiling of a slot)."""
+    floor and ceiling of a slot); ``kernel_width_across`` [m]: the volume model's diffusion kernel's
+    standard deviation across the gap (None, default: isotropic, the kernel width 1.5 d every way), in
+    (0, 1.5 d] of the smallest grain: narrow across the gap, wide in its plane (docs/gap_model.md, "An
+    anisotropic 3-D kernel")."""
 
     viscosity: float
     density: float
@@ -220,6 +226,7 @@ class FluidConfig:
     spread: str = "cell"
     gap_closure: str = "parabolic"
     gap_edges: str = "free_slip"
+    kernel_width_across: float | None = None
 
 
 @dataclass(frozen=True)
@@ -403,7 +410,7 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 def _fluid_section(t: _Table) -> FluidConfig:
     t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure",
-                 "gap_edges")
+                 "gap_edges", "kernel_width_across")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -424,8 +431,12 @@ def _fluid_section(t: _Table) -> FluidConfig:
     if edges != "free_slip" and model != "gap":
         raise ValueError(f"{t.key('gap_edges')} = {edges!r} is for model = 'gap' (the volume model has no-slip "
                          "walls)")
+    across = t.quantity("kernel_width_across", "length", None, lo=0)
+    if across is not None and (model, spread) != ("volume", "diffusion"):
+        raise ValueError(f"{t.key('kernel_width_across')} = {t.raw('kernel_width_across')!r} is for model = "
+                         f"'volume' with spread = 'diffusion', not model = {model!r}, spread = {spread!r}")
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges, across)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):
@@ -592,6 +603,10 @@ def parse_config(data: dict, base_dir=".", source: Path | None = None) -> RunCon
     metrics = _metrics_section(top.table("metrics", required=True))
     top.finish()
     cfg = RunConfig(run, geometry, fluid, particles, injection, outputs, metrics, source)
+    if fluid.kernel_width_across is not None and fluid.kernel_width_across > KERNEL_DIAMETERS * min(cfg.diameters):
+        raise ValueError(f"fluid.kernel_width_across = {fluid.kernel_width_across:g} m must be at most the kernel "
+                         f"width {KERNEL_DIAMETERS:g} d = {KERNEL_DIAMETERS * min(cfg.diameters):g} m (d the "
+                         "smallest grain)")
     if run.dt is not None:
         t_r = min_rayleigh_time(cfg)
         if run.dt > 0.2 * t_r:

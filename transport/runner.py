@@ -28,7 +28,7 @@ from .io.atomic import write_atomic
 from .io.table import write_csv
 from .io.vtk import write_particles_vtu
 from .metrics import deposition
-from .runconfig import RunConfig
+from .runconfig import KERNEL_DIAMETERS, RunConfig
 from .simulation import Domain, Every, Simulation
 
 __all__ = ["GeometryArrays", "build_simulation", "check_run_dir", "run"]
@@ -90,12 +90,13 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
         solver = FluidSolver(geo.fv_mesh, cfg.fluid.density, cfg.fluid.viscosity, inlet_flow_rate=cfg.clean_rate,
                              outlet_pressure=0.0, n_correctors=4, convection="upwind")
         # spread "diffusion" or the Gaussian ("cell", FluidConfig's default, is the gap model's)
-        fluid = VolumeModel(solver, kernel_width=1.5 * min(cfg.diameters),
-                            spread="diffusion" if cfg.fluid.spread == "diffusion" else "gaussian")
+        fluid = VolumeModel(solver, kernel_width=KERNEL_DIAMETERS * min(cfg.diameters),
+                            spread="diffusion" if cfg.fluid.spread == "diffusion" else "gaussian",
+                            kernel_width_across=cfg.fluid.kernel_width_across)
     else:
         from .fluid_models import GapModel
 
-        width = 1.5 * min(cfg.diameters) if cfg.fluid.spread == "gaussian" else None
+        width = KERNEL_DIAMETERS * min(cfg.diameters) if cfg.fluid.spread == "gaussian" else None
         fluid = GapModel(GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
                                  bc={"inlet": Velocity(u_edge), **outlets}, closure=cfg.fluid.gap_closure,
                                  edges=cfg.fluid.gap_edges),
