@@ -22,7 +22,9 @@ Options: ``--spread cell|gaussian`` (gap; default gaussian, the kernel of the 3-
 patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7), ``--patch-alpha A`` (its void fraction, 1),
 ``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile),
 ``--gap-closure brinkman`` (gap only: ``fluid.gap_closure``, the Brinkman profile and friction of the grains' drag),
-``--gap-edges no_slip`` (gap only: ``fluid.gap_edges``, the in-plane viscous stress with no-slip floor and ceiling).
+``--gap-edges no_slip`` (gap only: ``fluid.gap_edges``, the in-plane viscous stress with no-slip floor and ceiling),
+``--volume-spread diffusion`` (3-D only: ``fluid.spread``, default gaussian), ``--volume-width-across MM``
+(3-D diffusion only: ``fluid.kernel_width_across``, the kernel's width across the gap).
 Prints per sample: mean height, the fraction within 1.5 d of the floor, mean grain and fluid velocities.
 Measures, does not assert.
 """
@@ -51,7 +53,8 @@ def make(args, model: str):
 
     text = config_text(model, 1.0, args.spread, args.cell_size, args.layers,
                        args.gap_closure if model == "gap" else "parabolic",
-                       args.gap_edges if model == "gap" else "free_slip")
+                       args.gap_edges if model == "gap" else "free_slip", args.volume_spread,
+                       args.volume_width_across)
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{args.cell_size:g} mm"\n', text, flags=re.M)
     text = re.sub(r'^inlet_velocity = .*\n', f'inlet_velocity = "{args.inflow}"\n', text, flags=re.M)
     text = re.sub(r'^height = "0.01 m"\n', f'height = "{args.height * 1e-3:g} m"\n', text, flags=re.M)
@@ -203,10 +206,14 @@ def main(argv=None):
     ap.add_argument("--gap-ubar", action="store_true")
     ap.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic")
     ap.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip")
+    ap.add_argument("--volume-spread", choices=("gaussian", "diffusion"), default="gaussian")
+    ap.add_argument("--volume-width-across", type=float, default=None, metavar="MM")
     args = ap.parse_args(argv)
     label = (f"{args.probe} {args.model}" + (f"/{args.spread}" if args.model == "gap" else f" {args.layers} layers")
              + (" (ū)" if args.gap_ubar else "") + (" brinkman" if args.gap_closure == "brinkman" else "")
              + (" no-slip edges" if args.gap_edges == "no_slip" else "")
+             + (f" {args.volume_spread}" if args.model == "volume" else "")
+             + (f" across {args.volume_width_across:g} mm" if args.volume_width_across is not None else "")
              + f", inflow {args.inflow}")
     if args.probe == "single":
         for y in (0.0, 0.5e-3):

@@ -11,7 +11,8 @@ speed, and the grains that left. Writes ``OUT/settling_compare.png`` and ``OUT/s
 ``--skip-runs`` analyses existing folders; ``--gap-spread gaussian``, ``--gap-cell-size 2`` [mm] and
 ``--gap-closure brinkman``, ``--gap-edges no_slip`` change the gap run (``fluid.spread``, the mid-surface cell
 size, ``fluid.gap_closure``, ``fluid.gap_edges``),
-``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-spread diffusion`` its kernel. ``--only gap`` (or ``volume``) runs that model alone;
+``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-spread diffusion`` its kernel,
+``--volume-width-across 0.3`` [mm] that diffusion kernel's width across the gap (``fluid.kernel_width_across``). ``--only gap`` (or ``volume``) runs that model alone;
 the comparison then needs the other folder from an earlier run, else only that model's metrics are printed.
 Also prints, per model, the range of the vertical fluid velocity in the snapshot nearest 0.1 s. Measures,
 does not assert.
@@ -34,7 +35,7 @@ MODELS = ("gap", "volume")
 
 def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
                 volume_layers: int = 4, gap_closure: str = "parabolic", gap_edges: str = "free_slip",
-                volume_spread: str = "gaussian") -> str:
+                volume_spread: str = "gaussian", volume_width_across: float | None = None) -> str:
     text = EXAMPLE.read_text()
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
@@ -43,6 +44,8 @@ def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_
     fluid = f'model = "{model}"\n' + (f'spread = "{gap_spread}"\n' if model == "gap" else "")
     if model == "volume" and volume_spread != "gaussian":
         fluid += f'spread = "{volume_spread}"\n'
+    if model == "volume" and volume_width_across is not None:
+        fluid += f'kernel_width_across = "{volume_width_across:g} mm"\n'
     if model == "gap" and gap_closure != "parabolic":
         fluid += f'gap_closure = "{gap_closure}"\n'
     if model == "gap" and gap_edges != "free_slip":
@@ -110,6 +113,8 @@ def main(argv=None):
     ap.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip")
     ap.add_argument("--volume-spread", choices=("gaussian", "diffusion"), default="gaussian",
                     help="the 3-D run's coupling kernel (fluid.spread)")
+    ap.add_argument("--volume-width-across", type=float, default=None, metavar="MM",
+                    help="the 3-D diffusion kernel's width across the gap [mm] (fluid.kernel_width_across)")
     ap.add_argument("--only", choices=MODELS, default=None, help="run this model alone")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -119,7 +124,8 @@ def main(argv=None):
             continue
         path = out / f"{model}.toml"
         path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers,
-                                    args.gap_closure, args.gap_edges, args.volume_spread))
+                                    args.gap_closure, args.gap_edges, args.volume_spread,
+                                    args.volume_width_across))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3
