@@ -21,6 +21,12 @@ In a smooth slot 10 mm tall with a 2 mm gap this gives the slot's normal in ever
 too (chord 2 mm across against 10 mm from floor to ceiling, or none within reach). ``reach`` defaults to
 2.5 times the largest distance from a cell to its nearest wall face centre: a cell's opposite wall lies
 at most an aperture away, about twice that distance, and the rest covers the face centres' offsets.
+
+Measured (scratch, not a test): on a layered main + branch fracture with planar walls every cell off the
+junction gets its fracture's normal; at the junction the choice between the two is the shorter chord.
+On rough walls (``quick_90deg_jrc31.toml``'s JRC 31 walls, 4 layers) ``g`` follows the tilt of the
+pair it picks: the median angle to the prism layers' normal is 8° and about a third of the cells are
+more than 10° off. A ``g`` averaged over each class's nearby faces would be smoother (not done).
 """
 
 from __future__ import annotations
