@@ -225,7 +225,6 @@ def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
         np.add.at(a, (nb[sel], own[sel]), -w[sel])
         a[np.diag_indices(k)] = -a.sum(axis=1)
         lap[name] = a
-    mass = np.diag(vol)
     x = np.eye(k) - d * lap["loose"] / vol[:, None]
     from scipy.linalg import expm
 

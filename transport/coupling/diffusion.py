@@ -65,7 +65,10 @@ BLOCK_MAX = 16
 
 
 class DiffusionKernel:
-    """The smoothing operator ``S = (I - delta M^-1 A)^m`` of a mesh (module docstring).
+    """The smoothing operator ``S = (I - delta M^-1 A)^m`` of a mesh (module docstring), or, where it takes
+    fewer sweeps, the split ``S = X (Z X)^(m-1)``: ``X = I - delta M^-1 A_l`` over all but the stiff faces,
+    ``Z = exp(-T/(m-1) M^-1 A_s)`` the exact diffusion along the stiff ones, block by block
+    (:func:`split_schedule`, :class:`_Blocks`; docs/physics.md "The diffusion kernel").
 
     Parameters
     ----------
@@ -73,8 +76,10 @@ class DiffusionKernel:
     owner, neighbour : (n_f,) int, the two cells of each internal face
     weight : (n_f,) float64 [m], > 0, the face weights ``|S_f| / |x_N - x_P|``
     sigma : float [m], > 0, the width: diffusion for ``T = sigma² / 2`` at unit diffusivity
+    split : bool, take the stiff faces implicitly where that needs fewer sweeps (default True)
 
-    Attributes: ``n_sweeps`` (m), ``step`` (delta [m²]), ``bound`` (delta_+ [m²]), ``time`` (T [m²]).
+    Attributes: ``n_sweeps`` (m), ``step`` (delta [m²]), ``bound`` (delta_+ [m²], of all the faces), ``time``
+    (T [m²]), ``n_stiff`` (faces taken implicitly), ``blocks`` (their :class:`_Blocks`, or None).
     """
 
     def __init__(self, cell_volume, owner, neighbour, weight, sigma: float, split: bool = True):
