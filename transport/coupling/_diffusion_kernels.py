@@ -1,7 +1,7 @@
 """The diffusion kernel's passes over cells and grains (numba; only ``@njit`` code; wrapper: ``diffusion.py``).
 
-- :func:`deposit`: per-cell sums of per-grain values, each into its grain's cell, in grain order from 0
-  (``np.bincount``'s order), serial: the same bits at any thread count.
+- :func:`deposit_intensive`: per-cell sums of per-grain values, each into its grain's cell, in grain order
+  from 0 (``np.bincount``'s order), serial (the same bits at any thread count), divided by the cell volume.
 - :func:`smooth`: ``n_sweeps`` explicit diffusion sweeps of a cell field (k, m), column by column::
 
       phi'_c = phi_c - sum_j coef_j (phi_c - phi_{N_j})       (j over the internal faces of cell c, in
@@ -22,22 +22,9 @@ from numba import njit, prange
 
 
 @njit(cache=True)
-def deposit(cell, values, out):
-    """``out`` (k, m) <- zeros, then ``out[cell[p]] += values[p]`` for each grain ``p`` in turn."""
-    k, m = out.shape
-    for c in range(k):
-        for j in range(m):
-            out[c, j] = 0.0
-    for p in range(cell.shape[0]):
-        c = cell[p]
-        for j in range(m):
-            out[c, j] += values[p, j]
-
-
-@njit(cache=True)
 def deposit_intensive(cell, values, volume, out):
-    """``out[:, :m]`` (k, m' >= m) <- the per-cell sums of :func:`deposit` divided by the cell ``volume`` (k,); the
-    columns past ``m`` are left as they are."""
+    """``out[:, :m]`` (k, m' >= m) <- ``out[cell[p]] += values[p]`` for each grain ``p`` in turn from zeros, then
+    divided by the cell ``volume`` (k,); the columns past ``m`` are left as they are."""
     k = out.shape[0]
     m = values.shape[1]
     for c in range(k):
@@ -60,33 +47,40 @@ def times_volume(f, volume):
             f[c, j] = volume[c] * f[c, j]
 
 
+@njit(cache=True, inline="always")
+def _explicit_row(src, c, nb_start, nb_cell, nb_coef, out):
+    """``out[c] = (X src)[c]``, every column: four at a time in scalars, then one at a time (as :func:`_sweep`)."""
+    m = src.shape[1]
+    a, b = nb_start[c], nb_start[c + 1]
+    j = 0
+    while j + 4 <= m:
+        v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
+        s0, s1, s2, s3 = v0, v1, v2, v3
+        for e in range(a, b):
+            n = nb_cell[e]
+            w = nb_coef[e]
+            s0 -= w * (v0 - src[n, j])
+            s1 -= w * (v1 - src[n, j + 1])
+            s2 -= w * (v2 - src[n, j + 2])
+            s3 -= w * (v3 - src[n, j + 3])
+        out[c, j], out[c, j + 1], out[c, j + 2], out[c, j + 3] = s0, s1, s2, s3
+        j += 4
+    while j < m:
+        v = src[c, j]
+        s = v
+        for e in range(a, b):
+            s -= nb_coef[e] * (v - src[nb_cell[e], j])
+        out[c, j] = s
+        j += 1
+
+
 @njit(parallel=True, cache=True)
 def _sweep(src, nb_start, nb_cell, nb_coef, dst):
-    """One sweep ``src -> dst`` (k, m): columns four at a time in scalars (four independent chains of sums),
-    then one at a time; each column's arithmetic is the same either way (its own sum, in face order)."""
-    k, m = src.shape
-    for c in prange(k):
-        a, b = nb_start[c], nb_start[c + 1]
-        j = 0
-        while j + 4 <= m:
-            v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
-            s0, s1, s2, s3 = v0, v1, v2, v3
-            for e in range(a, b):
-                n = nb_cell[e]
-                w = nb_coef[e]
-                s0 -= w * (v0 - src[n, j])
-                s1 -= w * (v1 - src[n, j + 1])
-                s2 -= w * (v2 - src[n, j + 2])
-                s3 -= w * (v3 - src[n, j + 3])
-            dst[c, j], dst[c, j + 1], dst[c, j + 2], dst[c, j + 3] = s0, s1, s2, s3
-            j += 4
-        while j < m:
-            v = src[c, j]
-            s = v
-            for e in range(a, b):
-                s -= nb_coef[e] * (v - src[nb_cell[e], j])
-            dst[c, j] = s
-            j += 1
+    """One sweep ``src -> dst`` (k, m), cell by cell (:func:`_explicit_row`: columns four at a time in scalars,
+    four independent chains of sums, then one at a time; each column's arithmetic is the same either way, its
+    own sum in face order)."""
+    for c in prange(src.shape[0]):
+        _explicit_row(src, c, nb_start, nb_cell, nb_coef, dst)
 
 
 @njit(parallel=True, cache=True)
@@ -136,33 +130,6 @@ def smooth(phi, nb_start, nb_cell, nb_coef, n_sweeps, scratch):
         for c in range(k):
             for j in range(m):
                 phi[c, j] = scratch[c, j]
-
-
-@njit(cache=True, inline="always")
-def _explicit_row(src, c, nb_start, nb_cell, nb_coef, out):
-    """``out[c] = (X src)[c]``, every column: four at a time in scalars, then one at a time (as :func:`_sweep`)."""
-    m = src.shape[1]
-    a, b = nb_start[c], nb_start[c + 1]
-    j = 0
-    while j + 4 <= m:
-        v0, v1, v2, v3 = src[c, j], src[c, j + 1], src[c, j + 2], src[c, j + 3]
-        s0, s1, s2, s3 = v0, v1, v2, v3
-        for e in range(a, b):
-            n = nb_cell[e]
-            w = nb_coef[e]
-            s0 -= w * (v0 - src[n, j])
-            s1 -= w * (v1 - src[n, j + 1])
-            s2 -= w * (v2 - src[n, j + 2])
-            s3 -= w * (v3 - src[n, j + 3])
-        out[c, j], out[c, j + 1], out[c, j + 2], out[c, j + 3] = s0, s1, s2, s3
-        j += 4
-    while j < m:
-        v = src[c, j]
-        s = v
-        for e in range(a, b):
-            s -= nb_coef[e] * (v - src[nb_cell[e], j])
-        out[c, j] = s
-        j += 1
 
 
 @njit(cache=True, inline="always")
