@@ -2,7 +2,7 @@
 
     python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume]
                                            [--spread cell|gaussian|diffusion] [--sub-steps 10]
-                                           [--state suspension|bed]
+                                           [--state suspension|bed [--bed-file BED.npz]]
 
 ``--spread``: the gap model's ``cell`` (default) or ``gaussian``; the volume model's ``gaussian`` (default)
 or ``diffusion`` (``[fluid] spread``).
@@ -12,7 +12,8 @@ walls, so that ``n`` grains of 0.4 mm fit at random in the main fracture (random
 solid fraction about 0.28 of the box they are placed in: a suspension, few contacts; ``--state bed`` lets
 them settle first under gravity, DEM alone, until 99 % of them are slower than 1 cm/s, those that leave
 through the open ends removed: a packed bed, the state most of a run's grains end in, where each DEM step
-costs more); the volume model runs on the layered mesh
+costs more; ``--bed-file`` keeps the settled positions and velocities there and starts from them when the
+file exists, so that runs of two codes time the same bed: the contacts' tangential history starts from zero); the volume model runs on the layered mesh
 (4 layers, 2 mm in-plane). After 5 warm-up fluid steps, times each part of ``Simulation.step`` over
 ``--steps`` fluid steps (``--sub-steps`` DEM steps each, default 10 as in the quick example; the 3-D runs
 of docs/gap_model.md take 25), median per fluid step: ``couple()`` (grains located,
@@ -87,6 +88,8 @@ def main(argv=None):
     ap.add_argument("--sub-steps", type=int, default=10, help="DEM steps per fluid step (default 10)")
     ap.add_argument("--state", choices=("suspension", "bed"), default="suspension",
                     help="grains at random (default) or settled into a bed first")
+    ap.add_argument("--bed-file", type=Path, default=None,
+                    help="with --state bed: the settled grains, read if the file exists, else written")
     args = ap.parse_args(argv)
     if args.spread is None:
         args.spread = "cell" if args.model == "gap" else "gaussian"
@@ -95,11 +98,20 @@ def main(argv=None):
     r = 0.2e-3
     rng = np.random.default_rng(0)
     lo, hi = np.array([5e-3, -0.75e-3, 1e-3]), np.array([95e-3, 0.75e-3, 19e-3])
-    pos = random_fill(lo, hi, np.full(args.n, r), rng=rng)
-    zeros = np.zeros((args.n, 3))
-    sim.dem.insert_spheres(pos, zeros, zeros, np.full(args.n, r))
-    if args.state == "bed":
+    if args.state == "bed" and args.bed_file is not None and args.bed_file.exists():
+        saved = np.load(args.bed_file)
+        pos, vel = saved["pos"], saved["vel"]
+        print(f"bed from {args.bed_file}: {len(pos)} grains")
+    else:
+        pos = random_fill(lo, hi, np.full(args.n, r), rng=rng)
+        vel = np.zeros((args.n, 3))
+    sim.dem.insert_spheres(pos, vel, np.zeros_like(pos), np.full(len(pos), r))
+    if args.state == "bed" and not (args.bed_file is not None and args.bed_file.exists()):
         settle(sim)
+        if args.bed_file is not None:
+            tmp = args.bed_file.with_suffix(".tmp.npz")
+            np.savez(tmp, pos=sim.dem.pos, vel=sim.dem.vel)
+            tmp.replace(args.bed_file)
     # the grains appear at once: start the fluid from the steady flow through them (a step from the clean
     # fluid would carry the whole change of void fraction as a displacement flux)
     sim.couple()

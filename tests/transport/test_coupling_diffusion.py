@@ -209,9 +209,10 @@ def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
 
     nx, ny, nz, h, t, sigma = 5, 5, 8, 1e-3, 0.25e-3, 0.6e-3
     vol, own, nb, w, _ = layered_box(nx, ny, nz, h, t)
-    kern = DiffusionKernel(vol, own, nb, w, sigma)
+    kern = DiffusionKernel(vol, own, nb, w, sigma, split=True)
     flat = DiffusionKernel(vol, own, nb, w, sigma, split=False)
     assert flat.n_sweeps == 9 and flat.blocks is None
+    assert DiffusionKernel(vol, own, nb, w, sigma).blocks is None  # the split is asked for, not the default
     assert kern.n_sweeps == MIN_SWEEPS == 3
     assert kern.n_stiff == nx * ny * (nz - 1) and kern.blocks.n_blocks == nx * ny and kern.blocks.largest == nz
     # the dense operator, built here from its definition: S = X (Z X)^(m-1),
@@ -251,7 +252,7 @@ def test_split_kernel_in_plane_second_moment_is_sigma_squared():
     # mean about the middle), and the split and the all-explicit kernels agree there (within 10 %).
     nx, nz, h, t, sigma = 21, 8, 1e-3, 0.25e-3, 0.6e-3
     vol, own, nb, w, xc = layered_box(nx, nx, nz, h, t)
-    kern = DiffusionKernel(vol, own, nb, w, sigma)
+    kern = DiffusionKernel(vol, own, nb, w, sigma, split=True)
     flat = DiffusionKernel(vol, own, nb, w, sigma, split=False)
     c = (10 * nx + 10) * nz + 3
     moments = []
@@ -270,7 +271,7 @@ def test_split_kernel_bits_do_not_depend_on_the_thread_count():
     import numba
 
     vol, own, nb, w, _ = layered_box(16, 16, 8, 1e-3, 0.25e-3)  # 2048 cells: the passes run in parallel
-    kern = DiffusionKernel(vol, own, nb, w, 0.6e-3)
+    kern = DiffusionKernel(vol, own, nb, w, 0.6e-3, split=True)
     assert kern.blocks is not None
     rng = np.random.default_rng(9)
     cell, v = rng.integers(0, len(vol), 3000), rng.normal(size=(3000, 4))

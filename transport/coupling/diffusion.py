@@ -57,6 +57,12 @@ __all__ = ["DiffusionKernel", "DiffusionWeights", "SAFETY", "anisotropic_weights
 SAFETY = 0.75
 """The sweeps' pseudo-time step as a fraction of the positivity bound ``min_c V_c / sum_f w_f``."""
 
+SPLIT_SAFETY = 0.5
+"""The split schedule's explicit sweeps: ``delta sum_f w_f / V_c <= 1/2`` over the faces they take, so each
+sweep's diagonal is at least 1/2 and its symbol non-negative: the cell-to-cell mode is damped, never flipped
+(at 3/4 a sweep flips it with a factor -1/2; with the few sweeps of the split that sign-alternating rest is
+left in the fields, 1/8 after three, and a SIMPLEC steady solve of a packed bed stalled on it)."""
+
 MIN_SWEEPS = 3
 """The fewest explicit sweeps of the split schedule (its kernel is a product of that many stencils)."""
 
@@ -76,13 +82,14 @@ class DiffusionKernel:
     owner, neighbour : (n_f,) int, the two cells of each internal face
     weight : (n_f,) float64 [m], > 0, the face weights ``|S_f| / |x_N - x_P|``
     sigma : float [m], > 0, the width: diffusion for ``T = sigma² / 2`` at unit diffusivity
-    split : bool, take the stiff faces implicitly where that needs fewer sweeps (default True)
+    split : bool, take the stiff faces implicitly where that needs fewer sweeps (default False: measured, it
+        makes the coupling cheaper and the fluid step dearer; docs/performance.md, session 9)
 
     Attributes: ``n_sweeps`` (m), ``step`` (delta [m²]), ``bound`` (delta_+ [m²], of all the faces), ``time``
     (T [m²]), ``n_stiff`` (faces taken implicitly), ``blocks`` (their :class:`_Blocks`, or None).
     """
 
-    def __init__(self, cell_volume, owner, neighbour, weight, sigma: float, split: bool = True):
+    def __init__(self, cell_volume, owner, neighbour, weight, sigma: float, split: bool = False):
         if not (np.isfinite(sigma) and sigma > 0):
             raise ValueError(f"sigma = {sigma!r} must be a finite number > 0 [m]")
         vol = np.ascontiguousarray(cell_volume, dtype=np.float64)
@@ -220,7 +227,7 @@ def split_schedule(vol, own, nb, w, time, n_explicit):
     stiffness = _stiffness(vol, own, nb, w)
     order = np.argsort(-stiffness, kind="stable")
     for m in range(MIN_SWEEPS, n_explicit):
-        cap = SAFETY * vol * m / time  # sum_f w_f over a cell's explicit faces may reach this
+        cap = SPLIT_SAFETY * vol * m / time  # sum_f w_f over a cell's explicit faces may reach this
         # the fewest stiffest faces: the explicit sums fall as the threshold does (bisection on the count)
         lo, hi = 0, len(w)
         while lo < hi:
