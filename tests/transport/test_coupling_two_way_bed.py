@@ -67,11 +67,14 @@ def test_pressure_gradient_is_the_law_of_the_resistance_field(beds, law, depth):
 
 
 @pytest.mark.parametrize("law", ["ergun", "di_felice"])
-def test_pressure_gradient_is_the_mean_alpha_law_in_the_deep_bed(beds, law):
-    r = beds[law, 24]
+@pytest.mark.parametrize("kernel_beds", ["beds", "diffusion_beds"])
+def test_pressure_gradient_is_the_mean_alpha_law_in_the_deep_bed(request, kernel_beds, law):
+    # either kernel (the Gaussian's beds, the diffusion kernel's): the 24 mm bed meets both laws
+    r = request.getfixturevalue(kernel_beds)[law, 24]
     assert r["alpha"] == pytest.approx(0.387, abs=0.005)
     assert r["alpha_std"] < 0.02
     assert abs(r["gradient"] / r["expected"] - 1) < 0.03, r
+    assert abs(r["gradient"] / r["expected_slabs"] - 1) < 0.03, r
 
 
 @pytest.mark.parametrize("law, low", [("ergun", -0.083), ("di_felice", -0.116)])
@@ -103,15 +106,6 @@ def test_di_felice_over_ergun_and_permeability(beds):
 def diffusion_beds(packs):
     return {(law, depth): fixed_bed(law, positions=packs[depth], spread="diffusion") for law in ("ergun", "di_felice")
             for depth in packs}
-
-
-@pytest.mark.parametrize("law", ["ergun", "di_felice"])
-def test_diffusion_kernel_bed_meets_the_mean_alpha_law(diffusion_beds, law):
-    r = diffusion_beds[law, 24]
-    assert r["alpha"] == pytest.approx(0.387, abs=0.005)
-    assert r["alpha_std"] < 0.02
-    assert abs(r["gradient"] / r["expected"] - 1) < 0.03, r
-    assert abs(r["gradient"] / r["expected_slabs"] - 1) < 0.03, r
 
 
 @pytest.mark.parametrize("law, low", [("ergun", -0.092), ("di_felice", -0.128)])

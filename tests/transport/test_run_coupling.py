@@ -241,14 +241,11 @@ def test_fused_gap_coupling_is_the_general_path_bit_for_bit(tmp_path):
     assert np.abs(runs["fused"][2]).max() > 0
 
 
-def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
-    # free spheres, no lift, the 3-D model: Simulation.couple takes VolumeModel.kernel_exchange (the kernel rows,
-    # a transpose and three passes) and apply_fluid_forces VolumeModel.kernel_forces; the numbers are those of
-    # locate / spread / gather / velocity_at / drag_coefficients / momentum_split and scipy's sparse products,
-    # to the bit, at one thread and at two. 3000 grains (above SERIAL_BELOW, so the passes run in parallel)
-    # near the cell centres, with random velocities; the fluid's velocity a non-uniform field, another one
-    # after the "step" (set by hand, so that every run sees the same)
-    sim = build_simulation(config(tmp_path, "fusedv", model="volume"), volume_geometry)
+def _volume_grains_and_pass(sim, *, csr: bool):
+    """3000 grains of mixed radii near the 3-D model's cell centres, with random velocities, and the fluid's
+    velocity a non-uniform field, another after the "step" (set by hand, so that every run sees the same):
+    ``(once, rng)``, ``once(fused)`` one couple / apply pass by the fused or the general path, returning the
+    numbers it made (``csr``: the kernel matrix's arrays too)."""
     s = sim.fluid.solver
     rng = np.random.default_rng(7)
     n = 3000
@@ -266,11 +263,25 @@ def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, 
         sim.couple()
         loc = sim._held["kernel"].loc if fused else sim._held["loc"]
         k = sim._held["kernel"].k if fused else sim._held["k"]
-        numbers = (s.alpha.copy(), s.source_implicit.copy(), s.source_explicit.copy(), k.copy(), loc.cell.copy(),
-                   loc.weights.indptr.copy(), loc.weights.indices.copy(), loc.weights.data.copy())
+        numbers = (s.alpha.copy(), s.source_implicit.copy(), s.source_explicit.copy(), k.copy(), loc.cell.copy())
+        if csr:
+            numbers += (loc.weights.indptr.copy(), loc.weights.indices.copy(), loc.weights.data.copy())
         s.U = u1.copy()
         sim.apply_fluid_forces()
         return numbers + (sim.dem.fext.copy(), sim.last_exchange.copy())
+
+    return once, rng
+
+
+def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
+    # free spheres, no lift, the 3-D model: Simulation.couple takes VolumeModel.kernel_exchange (the kernel rows,
+    # a transpose and three passes) and apply_fluid_forces VolumeModel.kernel_forces; the numbers are those of
+    # locate / spread / gather / velocity_at / drag_coefficients / momentum_split and scipy's sparse products,
+    # to the bit, at one thread and at two. 3000 grains (above SERIAL_BELOW, so the passes run in parallel)
+    # near the cell centres, with random velocities; the fluid's velocity a non-uniform field, another one
+    # after the "step" (set by hand, so that every run sees the same)
+    sim = build_simulation(config(tmp_path, "fusedv", model="volume"), volume_geometry)
+    once, rng = _volume_grains_and_pass(sim, csr=True)
 
     import numba
 
@@ -294,26 +305,8 @@ def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_
     # gather, velocity_at, drag_coefficients, momentum_split), to the bit, at one thread and at two; the fused
     # runs with the track of the cells (the last call's, with some grains moved past their margins) and without
     sim = build_simulation(config(tmp_path, "fusedd", model="volume", spread="diffusion"), volume_geometry)
-    s = sim.fluid.solver
-    rng = np.random.default_rng(7)
-    n = 3000
-    centre = s.mesh.cell_centre
-    pos = centre[rng.integers(0, len(centre), n)] + rng.normal(0, 0.3e-3, (n, 3))
-    sim.dem.insert_spheres(pos, rng.normal(0, 0.05, (n, 3)), np.zeros((n, 3)), rng.uniform(0.25e-3, 0.35e-3, n))
-    assert sim._fused() and sim.dem.n == n
-    u0 = 0.3 * rng.uniform(0.5, 1.5, s.U.shape)
-    u1 = u0 + rng.normal(0, 0.02, s.U.shape)
-
-    def once(fused):
-        sim._fused = lambda: fused
-        s.U = u0.copy()
-        sim.couple()
-        loc = sim._held["kernel"].loc if fused else sim._held["loc"]
-        k = sim._held["kernel"].k if fused else sim._held["k"]
-        numbers = (s.alpha.copy(), s.source_implicit.copy(), s.source_explicit.copy(), k.copy(), loc.cell.copy())
-        s.U = u1.copy()
-        sim.apply_fluid_forces()
-        return numbers + (sim.dem.fext.copy(), sim.last_exchange.copy())
+    once, rng = _volume_grains_and_pass(sim, csr=False)
+    centre = sim.fluid.solver.mesh.cell_centre
 
     import numba
 
