@@ -54,7 +54,7 @@ import scipy.sparse as sp
 from scipy.spatial import cKDTree
 
 from .coupling import _kernel_exchange as _kx
-from .coupling.diffusion import DiffusionKernel, DiffusionWeights, anisotropic_weights
+from .coupling.diffusion import DiffusionKernel, DiffusionWeights
 from .coupling.gap_normal import mesh_gap_normals
 from .coupling.exchange import (KERNELS, KernelCandidates, _kernel_slots, kernel_balance, kernel_candidates,
                                 kernel_grid, kernel_locate, kernel_weights, momentum_split, packed_rows)
@@ -115,12 +115,21 @@ def _unit_rows(cell):
     return np.arange(n), np.ones(n, np.int64), cell, np.ones(n)
 
 
+def _kept(last, key, make):
+    """``(key, value)``: ``last`` while its key is ``key`` to the bit (same shape, same values), else a copy of
+    ``key`` and ``make()``."""
+    if last is not None and last[0].shape == key.shape and np.array_equal(last[0], key):
+        return last
+    return np.array(key, dtype=np.float64), make()
+
+
 @dataclass(frozen=True)
 class _Exchange:
     """What ``VolumeModel.kernel_exchange`` hands the run with either kernel: ``own`` (n,) int64, each grain's
     nearest cell; ``alpha`` (k,) the cell void fraction [-]; ``k`` (n,) the Di Felice drag coefficients [kg/s];
     ``implicit`` (k,) [kg/(m³ s)] and ``explicit`` (k, 3) [N/m³], the fluid's ``K_imp`` and ``S_exp``
-    (``exchange.momentum_split``); ``volume`` (n,) [m³], the grains'."""
+    (``exchange.momentum_split``); ``volume`` (n,) [m³], the grains'; ``rows`` ``(start, used, cols, w)``, what
+    ``kernel_forces`` gathers with (the kernel's rows; the diffusion kernel's one entry at each grain's cell)."""
 
     own: np.ndarray
     alpha: np.ndarray
@@ -128,17 +137,16 @@ class _Exchange:
     implicit: np.ndarray
     explicit: np.ndarray
     volume: np.ndarray
+    rows: tuple
 
 
 @dataclass(frozen=True)
 class KernelExchange(_Exchange):
     """What ``VolumeModel.kernel_exchange`` hands the run with the Gaussian kernel: the fields of
-    :class:`_Exchange`; ``rows`` the kernel matrix's rows ``(start, used, cols, w)``, row ``p`` in
-    ``[start[p], start[p] + used[p])`` (not packed), for
-    ``kernel_forces``; ``candidates`` the grains' kernel candidate lists, for the next call
+    :class:`_Exchange`, ``rows`` the kernel matrix's rows, row ``p`` in ``[start[p], start[p] + used[p])``
+    (not packed); ``candidates`` the grains' kernel candidate lists, for the next call
     (``exchange.KernelCandidates``). ``loc``: the grains' KernelLocation, its CSR packed when asked for."""
 
-    rows: tuple
     candidates: KernelCandidates
 
     @property
@@ -150,8 +158,8 @@ class KernelExchange(_Exchange):
 @dataclass(frozen=True)
 class DiffusionExchange(_Exchange):
     """What ``VolumeModel.kernel_exchange`` hands the run with the diffusion kernel: the fields of
-    :class:`_Exchange`, without rows (each grain's row of ``W`` is its cell's row of the smoothing operator);
-    ``weights`` that ``W``
+    :class:`_Exchange`, ``rows`` one entry of weight 1 at each grain's cell (its row of ``W`` is its cell's row of
+    the smoothing operator, applied by smoothing first); ``weights`` that ``W``
     (``coupling.diffusion.DiffusionWeights``); ``candidates`` the grains' cells certified for the next call
     (``coupling.centres.NearestTrack``: a grain within a margin of where its cell was found keeps it; only a
     shortcut)."""
@@ -409,13 +417,10 @@ class VolumeModel:
         self._volumes = None  # (radius, 4/3 pi r³) of the last call (diffusion kernel)
         if spread == "diffusion":
             m = solver.mesh
-            if kernel_width_across is None:
-                self.diffusion = DiffusionKernel.from_mesh(m, self.kernel_width)
-            else:
-                ni = m.n_internal_faces
-                w = anisotropic_weights(m.face_mag[:ni], m.delta[:ni], m.owner[:ni], m.neighbour,
-                                        mesh_gap_normals(m), (self.kernel_width_across / self.kernel_width) ** 2)
-                self.diffusion = DiffusionKernel(m.cell_volume, m.owner[:ni], m.neighbour, w, self.kernel_width)
+            across = self.kernel_width_across
+            self.diffusion = DiffusionKernel.from_mesh(
+                m, self.kernel_width, gap_normal=None if across is None else mesh_gap_normals(m),
+                ratio=1.0 if across is None else (across / self.kernel_width) ** 2)
             # the grains' cells: bins of about a cell (the ring search stops after one or two rings)
             self._cells = CentreGrid(m.cell_centre, float(np.cbrt(np.mean(m.cell_volume))))
             return
@@ -503,11 +508,8 @@ class VolumeModel:
         """``S U`` of the solver's velocity now, from the last call's if ``U`` is the same to the bit: (k, 4), the
         fourth column zero (the sweeps' padding; the passes over grains read the first three)."""
         u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
-        last = self._su
-        if last is None or last[0].shape != u.shape or not np.array_equal(last[0], u):
-            last = (u.copy(), self.diffusion.smooth(u, padded=True))  # (k, 4): S U and a zero column
-            self._su = last
-        return last[1]
+        self._su = _kept(self._su, u, lambda: self.diffusion.smooth(u, padded=True))  # (k, 4): S U, a zero column
+        return self._su[1]
 
     def _diffusion_exchange(self, x, u_p, radius, rho_f, mu_f, floor, track) -> DiffusionExchange:
         n, kern, vc = len(x), self.diffusion, self.cell_volume
@@ -521,31 +523,32 @@ class VolumeModel:
         seen_alpha = kern.smooth(alpha)
         seen_u = self._smoothed_velocity()
         kq = np.empty((n, 4))  # K and K u_p side by side: the four columns of one spread
+        rows = _unit_rows(own)
         with _threads_for(n):  # W alpha = (S alpha)[own] exactly
-            _kx.kernel_drag(*_unit_rows(own), seen_alpha, seen_u, u_p, radius, rho_f, mu_f, kq[:, 0], kq[:, 1:])
+            _kx.kernel_drag(*rows, seen_alpha, seen_u, u_p, radius, rho_f, mu_f, kq[:, 0], kq[:, 1:])
         src = kern.spread(own, kq)
         return DiffusionExchange(own, alpha, kq[:, 0].copy(), src[:, 0] / vc, src[:, 1:] / vc[:, None], volume,
-                                 DiffusionWeights(kern, own), track)
+                                 rows, DiffusionWeights(kern, own), track)
 
     def _grain_volumes(self, radius):
         """``4/3 pi r³`` (numpy's, as the general path's), kept while the radii are the same to the bit."""
-        last = self._volumes
-        if last is None or last[0].shape != radius.shape or not np.array_equal(last[0], radius):
+        def make():
             volume = 4.0 / 3.0 * np.pi * radius ** 3
             volume.flags.writeable = False  # handed out again next call
-            last = self._volumes = (np.array(radius, dtype=np.float64), volume)
-        return last[1]
+            return volume
+
+        self._volumes = _kept(self._volumes, radius, make)
+        return self._volumes[1]
 
     def kernel_forces(self, ex: KernelExchange | DiffusionExchange, u_p, *, rho_f: float, gravity):
         """After the fluid step: the drag ``K (W U - u_p)`` (n, 3) [N] at the solver's velocity now and the force
         on the grains with buoyancy ``-rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²]), as ``exchange, force``;
         ``ex`` from :meth:`kernel_exchange`, ``u_p`` the velocities it was given."""
-        u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
+        start, used, cols, w = ex.rows
         if isinstance(ex, DiffusionExchange):  # at the grains' cells of the smoothed S U
-            start, used, cols, w = _unit_rows(ex.own)
             u = self._smoothed_velocity()
         else:
-            start, used, cols, w = ex.rows
+            u = np.ascontiguousarray(self.solver.U, dtype=np.float64)
         n = len(used)
         u_p = np.ascontiguousarray(u_p, dtype=np.float64).reshape(n, 3)
         g = np.ascontiguousarray(gravity, dtype=np.float64).reshape(3)

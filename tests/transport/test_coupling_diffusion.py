@@ -240,8 +240,9 @@ def test_thin_layers_go_implicit_in_blocks_and_the_operator_is_the_split_one():
     ms = vol[:, None] * s
     assert np.abs(ms - ms.T).max() < 1e-14 * ms.max()  # M-self-adjoint: the spread is the gather's transpose
     assert np.array_equal(kern.smooth(np.full(k, 0.37)), np.full(k, 0.37))  # uniform to the bit
-    q = kern.spread(rng.integers(0, k, 50), rng.normal(size=(50, 3)))
-    assert kern.smooth(q / vol[:, None]).shape == q.shape
+    v = rng.normal(size=(50, 3))
+    q = kern.spread(rng.integers(0, k, 50), v)
+    assert np.abs(q.sum(axis=0) - v.sum(axis=0)).max() < 1e-13 * np.abs(v).sum()  # the spread keeps the sums
 
 
 def test_split_kernel_in_plane_second_moment_is_sigma_squared():

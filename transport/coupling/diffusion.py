@@ -132,12 +132,16 @@ class DiffusionKernel:
             self.blocks = _Blocks(vol, own[stiff], nb[stiff], w[stiff], self.time / (self.n_sweeps - 1))
 
     @classmethod
-    def from_mesh(cls, mesh, sigma: float) -> "DiffusionKernel":
-        """The kernel of an ``FVMesh``: its internal faces, ``w_f = |S_f| / |x_N - x_P|``."""
+    def from_mesh(cls, mesh, sigma: float, *, gap_normal=None, ratio: float = 1.0) -> "DiffusionKernel":
+        """The kernel of an ``FVMesh``: its internal faces, ``w_f = |S_f| / |x_N - x_P|``; with ``gap_normal``
+        (k, 3) the anisotropic weights of :func:`anisotropic_weights` at ``ratio = (sigma_across / sigma)²``."""
         ni = mesh.n_internal_faces
         d = mesh.delta[:ni]
-        return cls(mesh.cell_volume, mesh.owner[:ni], mesh.neighbour, mesh.face_mag[:ni] / np.sqrt(np.einsum(
-            "ij,ij->i", d, d)), sigma)
+        if gap_normal is None:
+            w = mesh.face_mag[:ni] / np.sqrt(np.einsum("ij,ij->i", d, d))
+        else:
+            w = anisotropic_weights(mesh.face_mag[:ni], d, mesh.owner[:ni], mesh.neighbour, gap_normal, ratio)
+        return cls(mesh.cell_volume, mesh.owner[:ni], mesh.neighbour, w, sigma)
 
     def smooth(self, phi, padded: bool = False) -> np.ndarray:
         """``S phi`` of an intensive cell field ``phi`` (k,) or (k, m); a new array of the same shape, or with
