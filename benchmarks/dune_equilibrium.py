@@ -7,7 +7,8 @@
 
 ``--gap-closure brinkman`` runs the gap model with the Brinkman closure (``fluid.gap_closure``), ``--gap-edges
 no_slip`` with the in-plane viscous stress and no-slip floor and ceiling (``fluid.gap_edges``), ``--duration S``
-shortens (or lengthens) the run. ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
+shortens (or lengthens) the run, ``--volume-spread diffusion`` gives the 3-D run the diffusion kernel
+(``--volume-width-across MM`` its width across the gap), ``--volume-cell-size MM`` its in-plane cells. ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
 across the gap, 1 mm in-plane cells) and 25 DEM steps per fluid step (fluid dt 1.25e-4 s, a hundredth
 of the grains' Stokes response time 0.011 s); ``--compare OUT`` prints the two bed-height series side
 by side and their differences.
@@ -90,6 +91,12 @@ def main(argv=None) -> int:
     p.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip",
                    help="the gap model's fluid.gap_edges (no_slip: written to OUT.toml)")
     p.add_argument("--duration", type=float, default=None, help="run duration [s] instead of the config's")
+    p.add_argument("--volume-spread", choices=("gaussian", "diffusion"), default="gaussian",
+                   help="the 3-D model's coupling kernel (fluid.spread; default gaussian)")
+    p.add_argument("--volume-width-across", type=float, default=None, metavar="MM",
+                   help="the 3-D diffusion kernel's width across the gap [mm] (fluid.kernel_width_across)")
+    p.add_argument("--volume-cell-size", type=float, default=None, metavar="MM",
+                   help="the 3-D run's in-plane cell size [mm] (default the config's 1 mm)")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the run (default 1)")
     p.add_argument("--window", type=float, default=1.0, help="equilibrium window [s] (default 1)")
@@ -104,11 +111,19 @@ def main(argv=None) -> int:
     if args.inlet_velocity is not None:
         edits.append((r"^inlet_velocity = .*$", f'inlet_velocity = "{args.inlet_velocity!r} m/s"'))
     if args.model == "volume":
-        edits += [(r'^model = "gap"$', 'model = "volume"'), (r'^spread = .*\n', ""),
+        spread = f'spread = "{args.volume_spread}"\n' if args.volume_spread != "gaussian" else ""
+        if args.volume_width_across is not None:
+            spread += f'kernel_width_across = "{args.volume_width_across:g} mm"\n'
+        if args.volume_cell_size is not None:
+            edits.append((r'^cell_size = .*$', f'cell_size = "{args.volume_cell_size:g} mm"'))
+        edits += [(r'^model = "gap"$', 'model = "volume"'), (r'^spread = .*\n', spread),
                   (r'^mesh = "tet"$', 'mesh = "layered"\nlayers = 4'),
                   (r"^dem_steps_per_fluid_step = .*$", "dem_steps_per_fluid_step = 25")]
     extra = ([f'gap_closure = "{args.gap_closure}"'] if args.gap_closure != "parabolic" else []) + (
         [f'gap_edges = "{args.gap_edges}"'] if args.gap_edges != "free_slip" else [])
+    if args.model != "volume" and (args.volume_spread != "gaussian" or args.volume_width_across is not None
+                                   or args.volume_cell_size is not None):
+        raise SystemExit("--volume-spread, --volume-width-across and --volume-cell-size are for --model volume")
     if extra:
         if args.model != "gap":
             raise SystemExit("--gap-closure and --gap-edges are for the gap model")

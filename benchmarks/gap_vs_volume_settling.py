@@ -11,7 +11,7 @@ speed, and the grains that left. Writes ``OUT/settling_compare.png`` and ``OUT/s
 ``--skip-runs`` analyses existing folders; ``--gap-spread gaussian``, ``--gap-cell-size 2`` [mm] and
 ``--gap-closure brinkman``, ``--gap-edges no_slip`` change the gap run (``fluid.spread``, the mid-surface cell
 size, ``fluid.gap_closure``, ``fluid.gap_edges``),
-``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-spread diffusion`` its kernel,
+``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-cell-size 0.5`` [mm] its in-plane cells, ``--volume-spread diffusion`` its kernel,
 ``--volume-width-across 0.3`` [mm] that diffusion kernel's width across the gap (``fluid.kernel_width_across``). ``--only gap`` (or ``volume``) runs that model alone;
 the comparison then needs the other folder from an earlier run, else only that model's metrics are printed.
 Also prints, per model, the range of the vertical fluid velocity in the snapshot nearest 0.1 s. Measures,
@@ -35,7 +35,8 @@ MODELS = ("gap", "volume")
 
 def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
                 volume_layers: int = 4, gap_closure: str = "parabolic", gap_edges: str = "free_slip",
-                volume_spread: str = "gaussian", volume_width_across: float | None = None) -> str:
+                volume_spread: str = "gaussian", volume_width_across: float | None = None,
+                volume_cell_mm: float = 1.0) -> str:
     text = EXAMPLE.read_text()
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
@@ -51,8 +52,8 @@ def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_
     if model == "gap" and gap_edges != "free_slip":
         fluid += f'gap_edges = "{gap_edges}"\n'
     text = re.sub(r'^model = "volume"\n', fluid, text, flags=re.M)
-    if model == "gap":
-        text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{gap_cell_mm:g} mm"\n', text, flags=re.M)
+    cell_mm = gap_cell_mm if model == "gap" else volume_cell_mm
+    text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{cell_mm:g} mm"\n', text, flags=re.M)
     text = re.sub(r'^duration = "0.4 s"\n', f'duration = "{duration:g} s"\n', text, flags=re.M)
     return text
 
@@ -109,6 +110,7 @@ def main(argv=None):
     ap.add_argument("--gap-spread", choices=("cell", "gaussian"), default="cell")
     ap.add_argument("--gap-cell-size", type=float, default=1.0, help="mid-surface cell size of the gap run [mm]")
     ap.add_argument("--volume-layers", type=int, default=4, help="prisms across the gap in the 3-D run")
+    ap.add_argument("--volume-cell-size", type=float, default=1.0, help="in-plane cell size of the 3-D run [mm]")
     ap.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic")
     ap.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip")
     ap.add_argument("--volume-spread", choices=("gaussian", "diffusion"), default="gaussian",
@@ -125,7 +127,7 @@ def main(argv=None):
         path = out / f"{model}.toml"
         path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers,
                                     args.gap_closure, args.gap_edges, args.volume_spread,
-                                    args.volume_width_across))
+                                    args.volume_width_across, args.volume_cell_size))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3
