@@ -96,7 +96,8 @@ def main(argv=None) -> int:
     p.add_argument("--volume-width-across", type=float, default=None, metavar="MM",
                    help="the 3-D diffusion kernel's width across the gap [mm] (fluid.kernel_width_across)")
     p.add_argument("--volume-cell-size", type=float, default=None, metavar="MM",
-                   help="the 3-D run's in-plane cell size [mm] (default the config's 1 mm)")
+                   help="the 3-D run's in-plane cell size [mm] (default the config's 1 mm; the planar walls' "
+                        "spacing set to the same)")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the run (default 1)")
     p.add_argument("--window", type=float, default=1.0, help="equilibrium window [s] (default 1)")
@@ -115,7 +116,8 @@ def main(argv=None) -> int:
         if args.volume_width_across is not None:
             spread += f'kernel_width_across = "{args.volume_width_across:g} mm"\n'
         if args.volume_cell_size is not None:
-            edits.append((r'^cell_size = .*$', f'cell_size = "{args.volume_cell_size:g} mm"'))
+            edits += [(r'^cell_size = .*$', f'cell_size = "{args.volume_cell_size:g} mm"'),
+                      (r'^spacing = .*$', f'spacing = "{args.volume_cell_size:g} mm"')]  # cells >= the wall spacing
         edits += [(r'^model = "gap"$', 'model = "volume"'), (r'^spread = .*\n', spread),
                   (r'^mesh = "tet"$', 'mesh = "layered"\nlayers = 4'),
                   (r"^dem_steps_per_fluid_step = .*$", "dem_steps_per_fluid_step = 25")]
