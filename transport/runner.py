@@ -1,7 +1,8 @@
 """``transport run``: a validated config + the geometry's arrays -> a run folder.
 
 The run folder holds ``config.toml`` (a copy), ``timeseries.csv``, ``snapshots/``
-(grains ``.vtu`` and the fluid on the mid-surfaces ``.vtu``), ``checkpoint/``
+(grains ``.vtu`` and the fluid on the mid-surfaces ``.vtu``, at the first step at or past each multiple of
+``outputs.snapshots``, and at the last step when a multiple lies within half a step of it), ``checkpoint/``
 (the latest, written atomically file by file; ``--resume`` continues from it)
 and, at the end, ``metrics.json`` and ``bed_profiles.png``. The geometry comes in
 as arrays (``transport.cli`` builds it with roughfrac at the edge).
@@ -203,6 +204,16 @@ def check_run_dir(run_dir, *, resume: bool, force: bool) -> None:
                               "--resume to continue it")
 
 
+def _snapshot(sim, cfg: RunConfig, run_dir: Path, step: int, dep_rows: list) -> None:
+    """The grains' and the fluid's VTK files of step ``step`` and a row of deposition metrics (``deposition.csv``
+    rewritten: readable while the run goes on)."""
+    tag = f"{step:08d}"
+    write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
+    sim.fluid.write_vtu(run_dir / "snapshots" / f"fluid_{tag}.vtu")
+    dep_rows.append(_deposition_row(sim, cfg))
+    write_csv(run_dir / "deposition.csv", dep_rows)
+
+
 def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, force: bool = False,
         duration: float | None = None, progress: bool = True) -> dict:
     """Run a config into ``run_dir``; returns the final metrics."""
@@ -240,11 +251,7 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             rows.append(sim.row())
             write_csv(run_dir / "timeseries.csv", rows)  # readable while the run goes on
         if snap_every.due(t):
-            tag = f"{step:08d}"
-            write_particles_vtu(run_dir / "snapshots" / f"grains_{tag}.vtu", sim.dem.state_by_id())
-            sim.fluid.write_vtu(run_dir / "snapshots" / f"fluid_{tag}.vtu")
-            dep_rows.append(_deposition_row(sim, cfg))
-            write_csv(run_dir / "deposition.csv", dep_rows)
+            _snapshot(sim, cfg, run_dir, step, dep_rows)
         if ck_every.due(t):
             # a complete new folder, then the pointer to it (atomic), then the old folders go: a run
             # killed at any moment leaves a consistent checkpoint
@@ -263,6 +270,9 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
     if progress:
         _progress(sim, end, t_wall0, t_sim0)
         sys.stderr.write("\n")
+    if snap_every.next_time <= sim.time + 0.5 * sim.dt:
+        # the run ends on the step nearest `end`, which may fall just short of a snapshot due at `end`
+        _snapshot(sim, cfg, run_dir, step, dep_rows)
     if not rows or rows[-1]["time_s"] != sim.time:
         rows.append(sim.row())
     write_csv(run_dir / "timeseries.csv", rows)

@@ -50,6 +50,25 @@ def test_resumed_run_ends_identical_to_the_uninterrupted_one(setup, tmp_path):
     assert rows(tmp_path / "cut") == rows(tmp_path / "full")
 
 
+@pytest.mark.parametrize("offset", [0.3, -0.3])
+def test_a_snapshot_due_at_the_end_is_written(setup, tmp_path, offset):
+    """The run stops on the step nearest its duration, which may lie a fraction of a step before it: the
+    snapshot due at the end is written all the same, once (snapshots every half of the run: three)."""
+    import dataclasses
+
+    from transport.runner import build_simulation
+
+    cfg, geo = setup
+    dt = build_simulation(cfg, geo).dt
+    end = (12 + offset) * dt  # 12 steps either way; the last ends 0.3 dt short of `end`, or 0.3 dt past it
+    cfg = dataclasses.replace(cfg, outputs=dataclasses.replace(cfg.outputs, snapshots=end / 2))
+    run(cfg, geo, tmp_path / "r", progress=False, duration=end)
+    tags = sorted(int(p.stem.split("_")[1]) for p in (tmp_path / "r" / "snapshots").glob("grains_*.vtu"))
+    assert tags == [1, 7 if offset > 0 else 6, 12]  # the middle one at the first step past end / 2
+    with open(tmp_path / "r" / "deposition.csv") as f:
+        assert len(list(csv.DictReader(f))) == 3  # one row a snapshot, the last also the end's
+
+
 def test_existing_run_folder_is_not_overwritten(setup, tmp_path, capsys):
     out = tmp_path / "r"
     out.mkdir()
