@@ -70,12 +70,63 @@ def settle(sim, *, chunk: int = 2000, limit: int = 200_000, speed: float = 0.01)
         dem.run(chunk)
         sim._remove_exited()
         steps += chunk
-        if np.percentile(np.sqrt((dem.vel ** 2).sum(axis=1)), 99) < speed:
+        fast = np.percentile(np.sqrt((dem.vel ** 2).sum(axis=1)), 99)
+        if fast < speed:
             break
     top = np.percentile(dem.pos[:, 2], 99)
     print(f"settled: {steps} DEM steps in {time.perf_counter() - t0:.0f} s, {dem.n} grains left, 99th "
-          f"percentile speed {np.percentile(np.sqrt((dem.vel ** 2).sum(axis=1)), 99):.2g} m/s, bed top "
-          f"{top * 1e3:.2f} mm")
+          f"percentile speed {fast:.2g} m/s, bed top {top * 1e3:.2f} mm")
+
+
+RADIUS = 0.2e-3
+"""The grains' radius [m] (0.4 mm grains)."""
+
+
+def place_grains(sim, n: int, state: str, bed_file: Path | None = None) -> None:
+    """Insert the benchmark's grains into ``sim``: ``n`` at random in the main fracture (``state =
+    "suspension"``), or settled into a bed (``"bed"``): read from ``bed_file`` when it exists, else settled here
+    (:func:`settle`) and written there (a temporary file, then renamed)."""
+    lo, hi = np.array([5e-3, -0.75e-3, 1e-3]), np.array([95e-3, 0.75e-3, 19e-3])
+    saved = state == "bed" and bed_file is not None and bed_file.exists()
+    if saved:
+        data = np.load(bed_file)
+        pos, vel = data["pos"], data["vel"]
+        print(f"bed from {bed_file}: {len(pos)} grains")
+    else:
+        pos = random_fill(lo, hi, np.full(n, RADIUS), rng=np.random.default_rng(0))
+        vel = np.zeros((n, 3))
+    sim.dem.insert_spheres(pos, vel, np.zeros_like(pos), np.full(len(pos), RADIUS))
+    if state == "bed" and not saved:
+        settle(sim)
+        if bed_file is not None:
+            tmp = bed_file.with_suffix(".tmp.npz")
+            np.savez(tmp, pos=sim.dem.pos, vel=sim.dem.vel)
+            tmp.replace(bed_file)
+
+
+def time_steps(sim, steps: int, *, warmup: int = 5, on_warm=None) -> dict:
+    """Run ``warmup + steps`` fluid steps as ``Simulation.step`` does them (no injection): the wall time of
+    ``couple()``, the fluid step, ``apply_fluid_forces()`` and the DEM's sub-steps of each of the last ``steps``
+    (``{"couple": [...], "fluid": ..., "apply": ..., "dem": ...}`` [s]); ``on_warm()`` is called once the warm-up
+    steps are done."""
+    parts = {"couple": [], "fluid": [], "apply": [], "dem": []}
+    for k in range(warmup + steps):
+        if k == warmup and on_warm is not None:
+            on_warm()
+        t0 = time.perf_counter()
+        sim.couple()
+        t1 = time.perf_counter()
+        sim.fluid.step(sim.dt)
+        t2 = time.perf_counter()
+        sim.apply_fluid_forces()
+        t3 = time.perf_counter()
+        sim.dem.run(sim.n_sub)
+        t4 = time.perf_counter()
+        sim.time += sim.dt
+        if k >= warmup:
+            for name, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
+                parts[name].append(dt)
+    return parts
 
 
 def main(argv=None):
@@ -95,44 +146,14 @@ def main(argv=None):
         args.spread = "cell" if args.model == "gap" else "gaussian"
     cfg = config(args.model, args.spread, args.sub_steps)
     sim = build_simulation(cfg, _geometry(cfg))
-    r = 0.2e-3
-    rng = np.random.default_rng(0)
-    lo, hi = np.array([5e-3, -0.75e-3, 1e-3]), np.array([95e-3, 0.75e-3, 19e-3])
-    if args.state == "bed" and args.bed_file is not None and args.bed_file.exists():
-        saved = np.load(args.bed_file)
-        pos, vel = saved["pos"], saved["vel"]
-        print(f"bed from {args.bed_file}: {len(pos)} grains")
-    else:
-        pos = random_fill(lo, hi, np.full(args.n, r), rng=rng)
-        vel = np.zeros((args.n, 3))
-    sim.dem.insert_spheres(pos, vel, np.zeros_like(pos), np.full(len(pos), r))
-    if args.state == "bed" and not (args.bed_file is not None and args.bed_file.exists()):
-        settle(sim)
-        if args.bed_file is not None:
-            tmp = args.bed_file.with_suffix(".tmp.npz")
-            np.savez(tmp, pos=sim.dem.pos, vel=sim.dem.vel)
-            tmp.replace(args.bed_file)
+    place_grains(sim, args.n, args.state, args.bed_file)
     # the grains appear at once: start the fluid from the steady flow through them (a step from the clean
     # fluid would carry the whole change of void fraction as a displacement flux)
     sim.couple()
     (sim.fluid.flow if args.model == "gap" else sim.fluid.solver).solve_steady()
-    parts = {"couple": [], "fluid": [], "apply": [], "dem": []}
-    for k in range(5 + args.steps):
-        t0 = time.perf_counter()
-        sim.couple()
-        t1 = time.perf_counter()
-        sim.fluid.step(sim.dt)
-        t2 = time.perf_counter()
-        sim.apply_fluid_forces()
-        t3 = time.perf_counter()
-        sim.dem.run(sim.n_sub)
-        t4 = time.perf_counter()
-        sim.time += sim.dt
-        if k >= 5:
-            for name, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
-                parts[name].append(dt)
+    parts = time_steps(sim, args.steps)
     med = {k: statistics.median(v) for k, v in parts.items()}
-    print(f"{sim.dem.n_grains} grains of {2 * r * 1e3:g} mm ({args.state}), {sim.fluid.n_cells} fluid cells ({args.model}"
+    print(f"{sim.dem.n_grains} grains of {2 * RADIUS * 1e3:g} mm ({args.state}), {sim.fluid.n_cells} fluid cells ({args.model}"
           f", {args.spread}), {sim.n_sub} DEM steps per fluid step; "
           f"median of {args.steps} fluid steps:\n")
     print("| part | time per fluid step [ms] |")

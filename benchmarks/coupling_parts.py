@@ -14,7 +14,9 @@ grains of 0.4 mm, 7 360 cells, 10 DEM steps per fluid step). Two measurements:
 
 It then prints the floor the smoothings set: a fluid step takes two smoothings of one column (the solid
 volume, α) and two of four (``K`` with ``K u_p``, and ``U``), so ``2 t_1 + 2 t_4`` against the DEM's 10
-sub-steps, whatever the passes over grains cost. Measures, does not assert.
+sub-steps, whatever the passes over grains cost; and those passes: the cells, Di Felice, ``kernel_forces``
+less the four-column smoothing in it, and the two deposits (timed alone, at the grains' cells). Measures,
+does not assert.
 """
 
 from __future__ import annotations
@@ -30,7 +32,6 @@ import coupling_overhead as co
 from transport.cli import _geometry
 from transport.coupling import diffusion as _diffusion
 from transport import fluid_models as _fm
-from transport.dem.insertion import random_fill
 from transport.runner import build_simulation
 
 PASSES = (("cells", _fm.VolumeModel, "_own_cells", "the grains' cells (tracked)"),
@@ -68,45 +69,20 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=20)
     ap.add_argument("--state", choices=("suspension", "bed"), default="suspension")
-    ap.add_argument("--bed-file", type=Path, default=None, help="with --state bed: the settled grains (read)")
+    ap.add_argument("--bed-file", type=Path, default=None,
+                    help="with --state bed: the settled grains, read if the file exists, else settled and written")
     args = ap.parse_args(argv)
     cfg = co.config("volume", "diffusion")
     sim = build_simulation(cfg, _geometry(cfg))
-    r, n = 0.2e-3, 20000
-    if args.state == "bed":
-        if args.bed_file is None or not args.bed_file.exists():
-            raise SystemExit("--state bed needs --bed-file from coupling_overhead.py --state bed --bed-file F")
-        saved = np.load(args.bed_file)
-        pos, vel = saved["pos"], saved["vel"]
-    else:
-        lo, hi = np.array([5e-3, -0.75e-3, 1e-3]), np.array([95e-3, 0.75e-3, 19e-3])
-        pos, vel = random_fill(lo, hi, np.full(n, r), rng=np.random.default_rng(0)), np.zeros((n, 3))
-    sim.dem.insert_spheres(pos, vel, np.zeros_like(pos), np.full(len(pos), r))
+    co.place_grains(sim, 20000, args.state, args.bed_file)
     sim.couple()
     sim.fluid.solver.solve_steady()
 
     calls, originals = {}, []
     for key, owner, name, label in PASSES:
         originals.append((owner, name, _timed(calls, owner, name, key)))
-    loop = {"couple": [], "apply": [], "dem": []}
     try:
-        for k in range(5 + args.steps):
-            if k == 5:
-                calls.clear()
-            t0 = time.perf_counter()
-            sim.couple()
-            t1 = time.perf_counter()
-            sim.fluid.step(sim.dt)
-            t2 = time.perf_counter()
-            sim.apply_fluid_forces()
-            t3 = time.perf_counter()
-            sim.dem.run(sim.n_sub)
-            t4 = time.perf_counter()
-            sim.time += sim.dt
-            if k >= 5:
-                loop["couple"].append(t1 - t0)
-                loop["apply"].append(t3 - t2)
-                loop["dem"].append(t4 - t3)
+        loop = co.time_steps(sim, args.steps, on_warm=calls.clear)
     finally:
         for owner, name, original in originals:
             setattr(owner, name, original)
@@ -129,11 +105,19 @@ def main(argv=None):
     s4 = _median_us(lambda: _diffusion._dk._sweep(four, kern.nb_start, kern.nb_cell, kern.nb_coef, out4))
     t1 = _median_us(lambda: kern.smooth(one))  # as the run calls it: a new buffer each time (smoothing the same
     t4 = _median_us(lambda: kern.smooth(four))  # buffer over and over would run into subnormal differences)
+    own = sim.fluid._own_cells(sim.dem.pos)[0]
+    volume, kq = np.full((len(own), 1), 4.0 / 3.0 * np.pi * co.RADIUS**3), rng.random((len(own), 4))
+    d1 = _median_us(lambda: _diffusion._dk.deposit_intensive(own, volume, kern.cell_volume, out1))
+    d4 = _median_us(lambda: _diffusion._dk.deposit_intensive(own, kq, kern.cell_volume, out4))
     floor = (2 * t1 + 2 * t4) / 1e3
+    grains = per_step["cells"] + per_step["drag"] + per_step["forces"] - t4 / 1e3 + (d1 + d4) / 1e3
     print(f"\nalone: a smoothing of one column {t1:.0f} us ({kern.n_sweeps} sweeps; one sweep {s1:.1f} us), of four "
-          f"columns {t4:.0f} us (one sweep {s4:.1f} us)")
+          f"columns {t4:.0f} us (one sweep {s4:.1f} us); the deposits of the grains' V_p and of four columns "
+          f"{d1:.0f} and {d4:.0f} us")
     print(f"the smoothings' floor, 2 x one column + 2 x four columns = {floor:.2f} ms = {floor / med['dem']:.1%} of the "
           f"DEM's {sim.n_sub} sub-steps (the issue's budget for all of the coupling: 30 %)")
+    print(f"the passes over the grains (cells, Di Felice, kernel_forces less a four-column smoothing, the two deposits "
+          f"alone) = {grains:.2f} ms = {grains / med['dem']:.1%} of the DEM")
 
 
 if __name__ == "__main__":

@@ -11,7 +11,7 @@ shortens (or lengthens) the run, ``--volume-spread diffusion`` gives the 3-D run
 (``--volume-width-across MM`` its width across the gap), ``--volume-cell-size MM`` its in-plane cells. ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
 across the gap, 1 mm in-plane cells) and 25 DEM steps per fluid step (fluid dt 1.25e-4 s, a hundredth
 of the grains' Stokes response time 0.011 s); ``--compare OUT`` prints the two bed-height series side
-by side and their differences.
+by side, their differences and their means over ``--mean-window`` (default 0.9–1.5 s).
 
 The bed grows near the inlet until the clear fluid over it is fast enough to move the grains on its
 top. In laminar flow the grains of a bed start to move at a critical Shields number
@@ -97,8 +97,10 @@ def main(argv=None) -> int:
                    help="the 3-D diffusion kernel's width across the gap [mm] (fluid.kernel_width_across)")
     p.add_argument("--volume-cell-size", type=float, default=None, metavar="MM",
                    help="the 3-D run's in-plane cell size [mm] (default the config's 1 mm; the planar walls' "
-                        "spacing set to the same)")
+                        "spacing no coarser)")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
+    p.add_argument("--mean-window", type=float, nargs=2, default=(0.9, 1.5), metavar=("T0", "T1"),
+                   help="with --compare: the window [s] of the two mean heights printed (default 0.9 1.5)")
     p.add_argument("--threads", type=int, default=1, help="numba threads of the run (default 1)")
     p.add_argument("--window", type=float, default=1.0, help="equilibrium window [s] (default 1)")
     p.add_argument("--tolerance", type=float, default=None,
@@ -116,8 +118,9 @@ def main(argv=None) -> int:
         if args.volume_width_across is not None:
             spread += f'kernel_width_across = "{args.volume_width_across:g} mm"\n'
         if args.volume_cell_size is not None:
-            edits += [(r'^cell_size = .*$', f'cell_size = "{args.volume_cell_size:g} mm"'),
-                      (r'^spacing = .*$', f'spacing = "{args.volume_cell_size:g} mm"')]  # cells >= the wall spacing
+            cell = args.volume_cell_size  # cells may not be finer than the wall spacing (planar: it only samples them)
+            edits += [(r'^cell_size = .*$', f'cell_size = "{cell:g} mm"'),
+                      (r'^spacing = "(.*) mm"$', lambda m: f'spacing = "{min(float(m[1]), cell):g} mm"')]
         edits += [(r'^model = "gap"$', 'model = "volume"'), (r'^spread = .*\n', spread),
                   (r'^mesh = "tet"$', 'mesh = "layered"\nlayers = 4'),
                   (r"^dem_steps_per_fluid_step = .*$", "dem_steps_per_fluid_step = 25")]
@@ -180,10 +183,17 @@ def main(argv=None) -> int:
         with open(Path(args.compare) / "deposition.csv") as f:
             other = {round(float(r["time_s"]), 6): float(r["main_max_height_m"]) for r in csv.DictReader(f)}
         print(f"time_s  this [mm]  {args.compare} [mm]  difference")
+        both = []
         for ti, hi in zip(t, h):
             o = other.get(round(ti, 6))
             if o is not None and o > 0:
                 print(f"{ti:6.3f}  {1e3 * hi:9.3f}  {1e3 * o:9.3f}  {100 * (hi / o - 1):+6.1f} %")
+                if args.mean_window[0] - 1e-9 <= ti <= args.mean_window[1] + 1e-9:
+                    both.append((hi, o))
+        if both:
+            mine, theirs = (float(np.mean(x)) for x in zip(*both))
+            print(f"mean over the {len(both)} common samples in [{args.mean_window[0]:g}, {args.mean_window[1]:g}] s: "
+                  f"{1e3 * mine:.3f} against {1e3 * theirs:.3f} mm, {100 * (mine / theirs - 1):+.1f} %")
     result = {"time_s": t, "max_height_m": h, "equilibrium": dataclasses.asdict(eq),
               "predictions": preds, "theta_of_measured_height": theta_eq, "bed_shear_coefficient": BED_SHEAR}
     (out / "dune_equilibrium.json").write_text(json.dumps(result, indent=1, default=float))

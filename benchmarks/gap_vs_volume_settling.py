@@ -54,8 +54,9 @@ def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_
     text = re.sub(r'^model = "volume"\n', fluid, text, flags=re.M)
     cell_mm = gap_cell_mm if model == "gap" else volume_cell_mm
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{cell_mm:g} mm"\n', text, flags=re.M)
-    if cell_mm < 0.5:  # cells may not be finer than the wall spacing (planar walls: it only samples them)
-        text = re.sub(r'^spacing = "0.5 mm"\n', f'spacing = "{cell_mm:g} mm"\n', text, flags=re.M)
+    # cells may not be finer than the wall spacing (planar walls: it only samples them)
+    text = re.sub(r'^spacing = "(.*) mm"\n', lambda m: f'spacing = "{min(float(m[1]), cell_mm):g} mm"\n', text,
+                  flags=re.M)
     text = re.sub(r'^duration = "0.4 s"\n', f'duration = "{duration:g} s"\n', text, flags=re.M)
     return text
 

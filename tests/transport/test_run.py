@@ -1,6 +1,7 @@
 """``transport run`` end to end on a tiny fracture: ledger, determinism, resume, CLI errors."""
 
 import csv
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 
 from transport.cli import _geometry, main
 from transport.runconfig import load_config
-from transport.runner import run
+from transport.runner import build_simulation, run
 
 CONFIG = Path(__file__).parent / "data" / "tiny_run.toml"
 
@@ -54,10 +55,6 @@ def test_resumed_run_ends_identical_to_the_uninterrupted_one(setup, tmp_path):
 def test_a_snapshot_due_at_the_end_is_written(setup, tmp_path, offset):
     """The run stops on the step nearest its duration, which may lie a fraction of a step before it: the
     snapshot due at the end is written all the same, once (snapshots every half of the run: three)."""
-    import dataclasses
-
-    from transport.runner import build_simulation
-
     cfg, geo = setup
     dt = build_simulation(cfg, geo).dt
     end = (12 + offset) * dt  # 12 steps either way; the last ends 0.3 dt short of `end`, or 0.3 dt past it
