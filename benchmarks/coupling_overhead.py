@@ -2,7 +2,7 @@
 
     python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume]
                                            [--spread cell|gaussian|diffusion] [--sub-steps 10]
-                                           [--state suspension|bed [--bed-file BED.npz]]
+                                           [--state suspension|bed [--bed-file BED.npz]] [--width-across MM]
 
 ``--spread``: the gap model's ``cell`` (default) or ``gaussian``; the volume model's ``gaussian`` (default)
 or ``diffusion`` (``[fluid] spread``).
@@ -42,7 +42,7 @@ from transport.runner import build_simulation
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "quick_90deg_jrc31.toml"
 
 
-def config(model: str, spread: str, sub_steps: int = 10):
+def config(model: str, spread: str, sub_steps: int = 10, width_across: float | None = None):
     text = EXAMPLE.read_text()
     text, n = re.subn(r"^dem_steps_per_fluid_step = \d+", f"dem_steps_per_fluid_step = {int(sub_steps)}", text,
                       flags=re.M)
@@ -51,6 +51,8 @@ def config(model: str, spread: str, sub_steps: int = 10):
     text = re.sub(r"^jrc = .*\n", "", text, flags=re.M)
     text = re.sub(r'^diameter = "0.6 mm"\n', 'diameter = "0.4 mm"\n', text, flags=re.M)
     extra = f'model = "{model}"\nspread = "{spread}"\n'
+    if width_across is not None:
+        extra += f'kernel_width_across = "{width_across:g} mm"\n'
     text = text.replace('inlet_velocity = "0.3 m/s"', 'inlet_velocity = "0.3 m/s"\n' + extra.rstrip("\n"))
     if model == "volume":
         text = re.sub(r'^mesh = "tet"\n', 'mesh = "layered"\nlayers = 4\n', text, flags=re.M)
@@ -129,6 +131,12 @@ def time_steps(sim, steps: int, *, warmup: int = 5, on_warm=None) -> dict:
     return parts
 
 
+def _sweeps(sim) -> str:
+    """", m sweeps a smoothing" for the volume model's diffusion kernel, else ""."""
+    kernel = getattr(sim.fluid, "diffusion", None)
+    return "" if kernel is None else f", {kernel.n_sweeps} sweeps a smoothing"
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20000)
@@ -141,10 +149,13 @@ def main(argv=None):
                     help="grains at random (default) or settled into a bed first")
     ap.add_argument("--bed-file", type=Path, default=None,
                     help="with --state bed: the settled grains, read if the file exists, else written")
+    ap.add_argument("--width-across", type=float, default=None, metavar="MM",
+                    help="volume model, diffusion spread: the kernel's width across the gap [mm] (default: "
+                         "isotropic)")
     args = ap.parse_args(argv)
     if args.spread is None:
         args.spread = "cell" if args.model == "gap" else "gaussian"
-    cfg = config(args.model, args.spread, args.sub_steps)
+    cfg = config(args.model, args.spread, args.sub_steps, args.width_across)
     sim = build_simulation(cfg, _geometry(cfg))
     place_grains(sim, args.n, args.state, args.bed_file)
     # the grains appear at once: start the fluid from the steady flow through them (a step from the clean
@@ -155,7 +166,7 @@ def main(argv=None):
     med = {k: statistics.median(v) for k, v in parts.items()}
     print(f"{sim.dem.n_grains} grains of {2 * RADIUS * 1e3:g} mm ({args.state}), {sim.fluid.n_cells} fluid cells ({args.model}"
           f", {args.spread}), {sim.n_sub} DEM steps per fluid step; "
-          f"median of {args.steps} fluid steps:\n")
+          f"median of {args.steps} fluid steps{_sweeps(sim)}:\n")
     print("| part | time per fluid step [ms] |")
     print("|---|---|")
     for name, label in (("couple", "couple() (grains -> fluid)"), ("fluid", "fluid step"),
