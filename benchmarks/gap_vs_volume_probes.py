@@ -6,6 +6,7 @@
     python benchmarks/gap_vs_volume_probes.py frozen MODEL          # the dense slug held in place, moving at 30 mm/s down
     python benchmarks/gap_vs_volume_probes.py force MODEL           # no grains: a body force on a 7 x 8 mm patch
     python benchmarks/gap_vs_volume_probes.py duct MODEL            # no grains: the slot's pressure drop at 0.1 m/s
+    python benchmarks/gap_vs_volume_probes.py bedtop MODEL          # a packed bed held at rest, the flow over it
 
 ``MODEL`` is ``gap`` or ``volume``. The slot is the one of ``gap_vs_volume_settling.py`` (40 x 10 mm, 2 mm
 aperture, planar walls, 5 cP; gap cells 1 mm, 3-D layered mesh with 4 prisms across and 1 mm in-plane), built
@@ -20,6 +21,7 @@ Options: ``--spread cell|gaussian`` (gap; default gaussian, the kernel of the 3-
 ``--spin-up S`` (fluid steps without grains first, [s]), ``--duration S``, ``--layers N`` (3-D), ``--cell-size MM``,
 ``--height MM`` (the slot's height), ``--viscosity CP`` (5), ``--x0 MM`` (where the cloud, slug or patch starts), ``--z0 MM`` (the force
 patch's or the dense slug's offset from the floor), ``--width-columns N`` (the frozen slug's columns, 9 = 6.6 mm), ``--force-width MM`` (the force patch's, 7), ``--patch-alpha A`` (its void fraction, 1),
+``--bed-height MM`` (the frozen bed's top, 5) and ``--bed-length MM`` (its length from ``--x0``, 30; ``bedtop``),
 ``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile),
 ``--gap-closure brinkman`` (gap only: ``fluid.gap_closure``, the Brinkman profile and friction of the grains' drag),
 ``--gap-edges no_slip`` (gap only: ``fluid.gap_edges``, the in-plane viscous stress with no-slip floor and ceiling),
@@ -158,6 +160,74 @@ def frozen(sim, pos, vel, dt: float, duration: float, label: str) -> None:
             print("    across the gap: " + profile_ratio(f, U, centre, sel))
 
 
+BED_SPACING = 0.62e-3
+"""The frozen bed's lattice spacing [m] in x and z (grains of 0.6 mm, 0.02 mm apart), three across the 2 mm gap
+at y = 0, +-0.65 mm: solid fraction 0.47."""
+
+
+def bed_lattice(x0_mm: float, length_mm: float, top_mm: float) -> np.ndarray:
+    """The frozen bed's grain centres [m]: the lattice of ``BED_SPACING`` from ``x0_mm`` over ``length_mm``, rows
+    from the floor (the lowest centre 0.31 mm up) to a top of ``top_mm`` (the top row's upper edge at most
+    there)."""
+    s = BED_SPACING
+    xs = x0_mm * 1e-3 + s / 2 + np.arange(int(length_mm * 1e-3 / s)) * s
+    zs = s / 2 + np.arange(int(top_mm * 1e-3 / s)) * s
+    return np.array([[x, y, z] for x in xs for z in zs for y in (-0.65e-3, 0.0, 0.65e-3)])
+
+
+def bed_top(sim, args, label: str) -> None:
+    """A packed bed held at rest (:func:`bed_lattice`), the inflow over it, the coupled fluid stepped with dt 1e-4 s
+    to steady state (the drag on the grains as the run applies it, ``Simulation.last_exchange``). Over the middle
+    of the bed (a third of its length in from each end): the clear fluid's mean speed ``U`` above the bed (the
+    cells more than 0.5 mm above the top, volume mean), the bed's drag per area ``sum F_x / (L w)`` against the
+    slot's bed shear ``3.2565 mu U / w`` (a no-slip bed under the parabolic gap flow, ``dune_equilibrium.py``),
+    and the top row's mean drag against a grain's buoyant weight."""
+    x0 = 5.0 if args.x0 is None else args.x0
+    pos = bed_lattice(x0, args.bed_length, args.bed_height)
+    insert(sim, pos)
+    d, f = sim.dem, sim.fluid
+    d.vel[:] = 0.0
+    centre = f.flow.mesh.centre if hasattr(f, "flow") else f.solver.mesh.cell_centre
+    top = pos[:, 2].max()
+    lo, hi = (x0 + args.bed_length / 3) * 1e-3, (x0 + 2 * args.bed_length / 3) * 1e-3
+    above = (centre[:, 0] > lo) & (centre[:, 0] < hi) & (centre[:, 2] > top + RADIUS + 0.5e-3)
+    middle = (pos[:, 0] > lo) & (pos[:, 0] < hi)
+    row = middle & (pos[:, 2] > top - 1e-6)
+    mu, w = sim.mu_f, 2e-3
+    volume = 4.0 / 3.0 * np.pi * RADIUS ** 3
+    weight = (float(d.grains()["mass"][0]) - sim.rho_f * volume) * float(np.linalg.norm(d.gravity))  # buoyant
+    dt = 1e-4
+    n = int(round((args.duration or 0.2) / dt))
+    print(f"{label}: {len(pos)} grains at rest, bed top {(top + RADIUS) * 1e3:.2f} mm, the middle {lo * 1e3:.1f}-"
+          f"{hi * 1e3:.1f} mm ({int(middle.sum())} grains, top row {int(row.sum())})")
+    for i in range(n):
+        sim.couple()
+        h = sim._held
+        k = h["kernel"].k if "kernel" in h else h["k"]  # the drag coefficients [kg/s] (the fused 3-D path or not)
+        f.step(dt)
+        sim.apply_fluid_forces()
+        if (i + 1) % max(1, n // 4):
+            continue
+        fx = sim.last_exchange[:, 0]
+        seen = fx / k  # the fluid's x velocity each grain sees (the grains at rest)
+        U = f.flow.velocity if hasattr(f, "flow") else f.solver.U
+        u = float((U[above, 0] * f.cell_volume[above]).sum() / f.cell_volume[above].sum())
+        tau = fx[middle].sum() / ((hi - lo) * w)
+        p = f.flow.pressure if hasattr(f, "flow") else f.solver.p
+        grad = np.polyfit(centre[above, 0], p[above], 1)[0]  # dp/dx of the clear flow over the middle [Pa/m]
+        inside = (centre[:, 0] > lo) & (centre[:, 0] < hi) & (centre[:, 2] < top - RADIUS)
+        u_bed = float((U[inside, 0] * f.cell_volume[inside]).sum() / f.cell_volume[inside].sum())
+        print(f"  t={(i + 1) * dt:.3f}: clear U {u * 1e3:.2f} mm/s; bed drag per area {tau:.4f} Pa against "
+              f"3.2565 mu U / w = {3.2565 * mu * u / w:.4f} Pa (ratio {tau / (3.2565 * mu * u / w):.3f}); top row "
+              f"F_x {fx[row].mean() * 1e9:.1f} nN = {fx[row].mean() / weight:.3f} of the buoyant weight, second "
+              f"row {fx[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)].mean() * 1e9:.1f} nN; clear dp/dx "
+              f"{grad:.0f} Pa/m (12 mu U / w²: {12 * mu * u / w ** 2:.0f}), -dp/dx times the bed's height "
+              f"{-grad * (top + RADIUS):.3f} Pa; the fluid's mean speed in the bed {u_bed * 1e3:.2f} mm/s; the top row "
+              f"sees {seen[row].mean() * 1e3:.2f} mm/s with K {k[row].mean():.4g} kg/s (the second row "
+              f"{seen[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)].mean() * 1e3:.2f} mm/s); model A's "
+              f"pressure-gradient force -V_p dp/dx {-volume * grad * 1e9:.1f} nN a grain (the run leaves it out)")
+
+
 def force_patch(sim, args, label: str) -> None:
     """No grains: a downward body force of 1000 N/m³ on the cells whose centres lie in x0..x0+width,
     z0+1..z0+9 mm, all across the gap; the fluid stepped to steady state (dt 1e-4 s, 0.2 s)."""
@@ -188,7 +258,7 @@ def force_patch(sim, args, label: str) -> None:
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("probe", choices=("single", "cloud", "dense", "frozen", "force", "duct"))
+    ap.add_argument("probe", choices=("single", "cloud", "dense", "frozen", "force", "duct", "bedtop"))
     ap.add_argument("model", choices=("gap", "volume"))
     ap.add_argument("--spread", choices=("cell", "gaussian"), default="gaussian")
     ap.add_argument("--inflow", default="1e-4 m/s")
@@ -201,6 +271,8 @@ def main(argv=None):
     ap.add_argument("--z0", type=float, default=0.0)
     ap.add_argument("--width-columns", type=int, default=9)
     ap.add_argument("--force-width", type=float, default=7.0)
+    ap.add_argument("--bed-height", type=float, default=5.0, help="bedtop: the frozen bed's top [mm]")
+    ap.add_argument("--bed-length", type=float, default=30.0, help="bedtop: its length from --x0 [mm]")
     ap.add_argument("--viscosity", type=float, default=5.0, help="[cP]")
     ap.add_argument("--patch-alpha", type=float, default=1.0, help="void fraction on the force patch")
     ap.add_argument("--gap-ubar", action="store_true")
@@ -233,6 +305,9 @@ def main(argv=None):
         force_patch(sim, args, label)
         return
     spin_up(sim, args.spin_up)
+    if args.probe == "bedtop":
+        bed_top(sim, args, label)
+        return
     if args.probe == "cloud":
         pos = lattice(10.5 if args.x0 is None else args.x0, 1.0, 20, 2.5, 8.0, 120, jitter=0.15)
         settle(sim, pos, args.duration or 0.2, 0.01, label)
