@@ -300,6 +300,12 @@ class GapModel:
         (``GapFlow.profile_vorticity``)."""
         return self.flow.profile_vorticity(self._mean_velocity(loc), loc.y_hat, loc.cell)
 
+    def pressure_gradient_at(self, loc: GapLocation) -> np.ndarray:
+        """The pressure gradient at the grains, (n, 3) [Pa/m]: their cell's (``GapFlow.pressure_gradient``, in
+        the cell's plane; uniform across the gap), or its kernel mean."""
+        g = self.flow.pressure_gradient()
+        return g[loc.cell] if loc.weights is None else loc.weights @ g
+
     def set_grain_drag(self, loc: GapLocation | None, k) -> None:
         """The grains' drag coefficients ``k`` (n,) [kg/s] for the Brinkman closure: ``β = spread(loc, k) / V``
         per cell [kg/(m³ s)], spread as the momentum source is (own cell or the kernel), into
@@ -568,6 +574,21 @@ class VolumeModel:
     def vorticity_at(self, loc: KernelLocation) -> np.ndarray:
         """``W curl U``, (n, 3) [1/s], from the least-squares cell velocity gradient."""
         return loc.weights @ self.solver.vorticity()
+
+    def pressure_gradient_at(self, loc: KernelLocation) -> np.ndarray:
+        """``W grad p``, (n, 3) [Pa/m], from the least-squares cell pressure gradient."""
+        return loc.weights @ self.solver.pressure_gradient()
+
+    def kernel_pressure_gradient(self, ex: KernelExchange | DiffusionExchange) -> np.ndarray:
+        """``W grad p`` (n, 3) [Pa/m] at the grains of :meth:`kernel_exchange`'s ``ex``, of the solver's pressure now:
+        the same bits as :meth:`pressure_gradient_at` (the Gaussian's rows in scipy's order; the diffusion
+        kernel's ``(S grad p)`` at the grains' cells)."""
+        gp = self.solver.pressure_gradient()
+        field = self.diffusion.smooth(gp) if isinstance(ex, DiffusionExchange) else np.ascontiguousarray(gp)
+        out = np.empty((len(ex.rows[1]), 3))
+        with _threads_for(len(out)):
+            _kx.kernel_gather(*ex.rows, field, out)
+        return out
 
     def gather(self, loc: KernelLocation, field) -> np.ndarray:
         """A cell field (k,) at the grains, ``W phi`` (for the void fraction: capped at 1, which a kernel mean

@@ -215,7 +215,8 @@ class FluidConfig:
     floor and ceiling of a slot); ``kernel_width_across`` [m]: the volume model's diffusion kernel's
     standard deviation across the gap (None, default: isotropic, the kernel width 1.5 d every way), in
     (0, 1.5 d] of the smallest grain: narrow across the gap, wide in its plane (docs/gap_model.md, "An
-    anisotropic 3-D kernel")."""
+    anisotropic 3-D kernel"); ``pressure_force``: model A's pressure-gradient force of the dynamic pressure,
+    ``-V_p grad p``, on the grains beside the buoyancy (default false; docs/physics.md, "Coupling model")."""
 
     viscosity: float
     density: float
@@ -227,6 +228,7 @@ class FluidConfig:
     gap_closure: str = "parabolic"
     gap_edges: str = "free_slip"
     kernel_width_across: float | None = None
+    pressure_force: bool = False
 
 
 @dataclass(frozen=True)
@@ -410,7 +412,7 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 def _fluid_section(t: _Table) -> FluidConfig:
     t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure",
-                 "gap_edges", "kernel_width_across")
+                 "gap_edges", "kernel_width_across", "pressure_force")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -435,8 +437,9 @@ def _fluid_section(t: _Table) -> FluidConfig:
     if across is not None and (model, spread) != ("volume", "diffusion"):
         raise ValueError(f"{t.key('kernel_width_across')} = {t.raw('kernel_width_across')!r} is for model = "
                          f"'volume' with spread = 'diffusion', not model = {model!r}, spread = {spread!r}")
+    pressure_force = t.boolean("pressure_force", False)
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges, across)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges, across, pressure_force)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):

@@ -105,7 +105,8 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
     injector = Injector(cfg.injection.stages, cfg.particles.density)
     return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,
                       rho_f=cfg.fluid.density, mu_f=cfg.fluid.viscosity, n_sub=cfg.run.dem_steps_per_fluid_step,
-                      rng=np.random.default_rng(cfg.run.seed), inlet_speed=u_in, lift=cfg.fluid.lift)
+                      rng=np.random.default_rng(cfg.run.seed), inlet_speed=u_in, lift=cfg.fluid.lift,
+                      pressure_force=cfg.fluid.pressure_force)
 
 
 def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -> None:

@@ -34,7 +34,10 @@ a time-series row, a snapshot and a checkpoint are due.
 The fluid sits behind :mod:`transport.fluid_models` (the gap-averaged model on
 the mid-surfaces, or the 3-D volume-averaged one); neither pressure carries a
 hydrostatic head, so buoyancy ``-rho_f V g`` is applied explicitly and only
-once (the pressure-gradient force of the dynamic pressure is not added yet).
+once; with ``pressure_force`` the grains also get model A's pressure-gradient force of the dynamic
+pressure, ``-V_p grad p`` at the grain (the kernel mean, as the velocity), from the pressure the fluid
+step ended with. It is not part of the exchange: the fluid's source holds the drag (and lift) only,
+and its ``-alpha grad p`` is the other half of the pressure's force on the mixture.
 Lift and torque on a clump are those of its volume-equivalent sphere at its centre, spinning with the
 body (the correlations are for spheres: an approximation, off unless ``lift`` is on).
 """
@@ -133,11 +136,13 @@ class Simulation:
     min_void_fraction : float, floor of the cell void fraction passed to the fluid (a bed's ~0.4)
     inlet_speed : float [m/s], the speed of new grains along the inlet normal
     lift : bool, Saffman–Mei and Magnus lift and the rotational drag torque on the grains (``[fluid] lift``)
+    pressure_force : bool, model A's pressure-gradient force of the dynamic pressure, ``-V_p grad p`` at the
+        grains, beside the buoyancy (``[fluid] pressure_force``; default False: drag and buoyancy only)
     """
 
     def __init__(self, dem: DEM, fluid, domain: Domain, injector: Injector, *, clean_rate: float,
                  rho_f: float, mu_f: float, n_sub: int, rng: np.random.Generator, min_void_fraction: float = 0.35,
-                 inlet_speed: float = 0.0, lift: bool = False):
+                 inlet_speed: float = 0.0, lift: bool = False, pressure_force: bool = False):
         if int(n_sub) != n_sub or n_sub < 1:
             raise ValueError(f"n_sub = {n_sub!r} must be an integer >= 1")
         self.dem, self.fluid, self.domain, self.injector = dem, fluid, domain, injector
@@ -148,6 +153,9 @@ class Simulation:
         if not isinstance(lift, (bool, np.bool_)):
             raise TypeError(f"lift = {lift!r} must be True or False")
         self.lift = bool(lift)
+        if not isinstance(pressure_force, (bool, np.bool_)):
+            raise TypeError(f"pressure_force = {pressure_force!r} must be True or False")
+        self.pressure_force = bool(pressure_force)
         self._held = None  # what couple() hands apply_fluid_forces() within one step
         self._hint = None  # last step's cell of each grain (a hint for locate; any value is safe)
         self._candidates = None  # the volume model's kernel candidate lists (a shortcut; any value is safe)
@@ -255,11 +263,17 @@ class Simulation:
             return
         d = self.dem
         if "force" in h:  # the fused path: free spheres, drag and buoyancy already summed
-            d.fext[:] = h["force"]
+            force = h["force"]
+            if self.pressure_force:  # -V_p grad p of the pressure the fluid step ended with (model A)
+                force = force - h["volume"][:, None] * self.fluid.pressure_gradient_at(h["loc"])
+            d.fext[:] = force
             self.last_exchange = h["exchange"]
             return
         if "kernel" in h:  # the volume model's fused path: the drag at the velocity the fluid step ended with
-            exchange, force = self.fluid.kernel_forces(h["kernel"], h["u_p"], rho_f=self.rho_f, gravity=d.gravity)
+            ex = h["kernel"]
+            exchange, force = self.fluid.kernel_forces(ex, h["u_p"], rho_f=self.rho_f, gravity=d.gravity)
+            if self.pressure_force:
+                force = force - ex.volume[:, None] * self.fluid.kernel_pressure_gradient(ex)
             d.fext[:] = force
             self.last_exchange = exchange
             return
@@ -268,7 +282,9 @@ class Simulation:
             exchange = h["k"][:, None] * (self.fluid.velocity_at(h["loc"]) - h["u_p"])
             if h["lift"] is not None:
                 exchange = exchange + h["lift"]
-        force = exchange - (self.rho_f * h["volume"])[:, None] * d.gravity[None, :]  # + buoyancy (model B)
+        force = exchange - (self.rho_f * h["volume"])[:, None] * d.gravity[None, :]  # + buoyancy
+        if self.pressure_force:  # model A's -V_p grad p of the dynamic pressure, outside the exchange
+            force = force - h["volume"][:, None] * self.fluid.pressure_gradient_at(h["loc"])
         free = d.body < 0
         nf = int(free.sum())
         d.fext[:] = 0.0

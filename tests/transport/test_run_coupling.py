@@ -210,14 +210,16 @@ def _held_numbers(sim):
             h["loc"].cell.copy(), h["loc"].y_hat.copy())
 
 
-def test_fused_gap_coupling_is_the_general_path_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("pressure_force", [False, True])
+def test_fused_gap_coupling_is_the_general_path_bit_for_bit(tmp_path, pressure_force):
     # free spheres in their own cells, no lift: Simulation.couple takes GapModel.cell_exchange (three passes
     # over arrays); the numbers are those of locate / spread / gather / velocity_at / drag_coefficients, to the bit,
-    # and so are the DEM's external forces apply_fluid_forces sets
+    # and so are the DEM's external forces apply_fluid_forces sets (with model A's -V_p grad p too)
     import numba
 
     cfg = config(tmp_path, "fused", walls="planar")
     sim = build_simulation(cfg, _geometry(cfg))
+    sim.pressure_force = pressure_force
     while sim.dem.n_grains < 40:
         sim.step()
     rng = np.random.default_rng(2)
@@ -256,6 +258,7 @@ def _volume_grains_and_pass(sim, *, csr: bool):
     assert sim._fused() and sim.dem.n == n
     u0 = 0.3 * rng.uniform(0.5, 1.5, s.U.shape)
     u1 = u0 + rng.normal(0, 0.02, s.U.shape)
+    p1 = 100.0 * rng.uniform(size=len(centre))  # the pressure after the "step": a gradient for -V_p grad p
 
     def once(fused):
         sim._fused = lambda: fused
@@ -267,13 +270,15 @@ def _volume_grains_and_pass(sim, *, csr: bool):
         if csr:
             numbers += (loc.weights.indptr.copy(), loc.weights.indices.copy(), loc.weights.data.copy())
         s.U = u1.copy()
+        s.p = p1.copy()
         sim.apply_fluid_forces()
         return numbers + (sim.dem.fext.copy(), sim.last_exchange.copy())
 
     return once, rng
 
 
-def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
+@pytest.mark.parametrize("pressure_force", [False, True])
+def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path, pressure_force):
     # free spheres, no lift, the 3-D model: Simulation.couple takes VolumeModel.kernel_exchange (the kernel rows,
     # a transpose and three passes) and apply_fluid_forces VolumeModel.kernel_forces; the numbers are those of
     # locate / spread / gather / velocity_at / drag_coefficients / momentum_split and scipy's sparse products,
@@ -281,6 +286,7 @@ def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, 
     # near the cell centres, with random velocities; the fluid's velocity a non-uniform field, another one
     # after the "step" (set by hand, so that every run sees the same)
     sim = build_simulation(config(tmp_path, "fusedv", model="volume"), volume_geometry)
+    sim.pressure_force = pressure_force  # model A's -V_p grad p in the forces (the same bits in both paths)
     once, rng = _volume_grains_and_pass(sim, csr=True)
 
     import numba
@@ -299,12 +305,14 @@ def test_fused_volume_coupling_is_the_general_path_bit_for_bit(volume_geometry, 
     assert general[0].min() < 1.0 and general[1].max() > 0 and np.abs(general[-1]).max() > 0
 
 
-def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path):
+@pytest.mark.parametrize("pressure_force", [False, True])
+def test_fused_volume_diffusion_coupling_is_the_general_path_bit_for_bit(volume_geometry, tmp_path, pressure_force):
     # spread = "diffusion": VolumeModel.kernel_exchange / kernel_forces (the grains' cells, deposits, sweeps, the
     # drag at S alpha and S U) against Simulation.couple's general path through DiffusionWeights (locate, spread,
     # gather, velocity_at, drag_coefficients, momentum_split), to the bit, at one thread and at two; the fused
     # runs with the track of the cells (the last call's, with some grains moved past their margins) and without
     sim = build_simulation(config(tmp_path, "fusedd", model="volume", spread="diffusion"), volume_geometry)
+    sim.pressure_force = pressure_force  # model A's -V_p grad p in the forces (the same bits in both paths)
     once, rng = _volume_grains_and_pass(sim, csr=False)
     centre = sim.fluid.solver.mesh.cell_centre
 

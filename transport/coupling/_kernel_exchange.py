@@ -132,3 +132,22 @@ def kernel_forces(start, used, cols, w, u, u_p, k, volume, rho_f, gravity, excha
         force_out[q, 0] = x0 - b * gravity[0]
         force_out[q, 1] = x1 - b * gravity[1]
         force_out[q, 2] = x2 - b * gravity[2]
+
+
+@njit(parallel=True, cache=True)
+def kernel_gather(start, used, cols, w, field, out):
+    """``out`` (n, 3) <- ``W field`` of a cell field (k, 3) (or wider: its first three columns), each grain's sum
+    over its row in the order of :func:`kernel_forces`' gather (scipy's CSR product's, to the bit)."""
+    for q in prange(used.shape[0]):
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        for e in range(start[q], start[q] + used[q]):
+            c = cols[e]
+            we = w[e]
+            f0 += we * field[c, 0]
+            f1 += we * field[c, 1]
+            f2 += we * field[c, 2]
+        out[q, 0] = f0
+        out[q, 1] = f1
+        out[q, 2] = f2

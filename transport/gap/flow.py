@@ -640,6 +640,36 @@ class GapFlow:
         p_a = self.pressure[self.link_a[links]]
         return p_a - (self.q_link[links] - self._s[links]) / self._c[links]
 
+    def pressure_gradient(self) -> np.ndarray:
+        """The cells' pressure gradient in their plane, (k, 3) [Pa/m], by Green–Gauss on each cell's edges:
+        ``∇p_c = (1/A_c) Σ_e (p_e − p_c) l_e n_e`` (``n_e`` the edge's outward normal in the cell's plane, ``l_e``
+        its length; the ``− p_c`` term sums to zero round a closed cell and makes wall edges, where ``p_e`` is
+        not defined, contribute nothing: zero normal gradient, the walls carrying no flow). ``p_e``: interior
+        edges the distance-weighted mean of the two cells (as the links interpolate), junction edges the
+        junction node's pressure, outlets the prescribed one, velocity inlets the edge pressure their flux
+        implies (:meth:`boundary_pressure`). Then projected onto the cell's plane. Exact for a linear field
+        on cells whose edges all carry links. Zero before the first solve."""
+        m = self.mesh
+        k = m.n_cells
+        if self._c is None:
+            return np.zeros((k, 3))
+        p, a, kind = self.pressure, self.link_a, self.link_kind
+        inner = self._inner
+        p_e = np.empty(self.n_links)
+        p_e[inner] = self._link_interp(p)[inner]
+        jun = kind == _JUNCTION
+        p_e[jun] = self.junction_pressure[self.link_b[jun] - k]
+        pres = kind == _PRESSURE
+        p_e[pres] = self.link_value[pres]
+        vel = kind == _VELOCITY
+        p_e[vel] = p[a[vel]] - (self.q_link[vel] - self._s[vel]) / self._c[vel]
+        g = np.zeros((k, 3))
+        np.add.at(g, a, ((p_e - p[a]) * self.link_l)[:, None] * m.face_normal[self.link_face_a])
+        b, fb = self.link_b[inner], self.link_face_b[inner]
+        np.add.at(g, b, ((p_e[inner] - p[b]) * self.link_l[inner])[:, None] * m.face_normal[fb])
+        g /= m.area[:, None]
+        return g - np.einsum("ij,ij->i", g, m.normal)[:, None] * m.normal
+
     def wall_shear(self) -> np.ndarray:
         """Wall shear stress per cell, (k, 3) [Pa]: of the parabolic profile ``6 μ ū / b``; Brinkman closure
         ``6 μ φ(λ) ū / b = (b/2) (friction) ū`` with the λ of the last solve."""
