@@ -107,20 +107,28 @@ def kernel_source(start, used, cols, w, k, ku, cell_volume, n_parts, implicit_ou
             explicit_out[c, 2] = explicit_out[c, 2] / v
 
 
+@njit(cache=True, inline="always")
+def _row_sum3(first, count, cols, w, field):
+    """One grain's row of ``W field`` over the first three columns of a cell field: ``sum_e w_e field[c_e]``, the
+    entries in row order (scipy's CSR product's order, to the bit)."""
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    for e in range(first, first + count):
+        c = cols[e]
+        we = w[e]
+        f0 += we * field[c, 0]
+        f1 += we * field[c, 1]
+        f2 += we * field[c, 2]
+    return f0, f1, f2
+
+
 @njit(parallel=True, cache=True)
 def kernel_forces(start, used, cols, w, u, u_p, k, volume, rho_f, gravity, exchange_out, force_out):
     """The drag ``K (W U - u_p)`` (n, 3) [N] on the grains at the fluid's velocity ``u`` (k, 3) [m/s], and the
     force with buoyancy ``exchange - rho_f V_p g`` (n, 3) [N] (``gravity`` (3,) [m/s²])."""
     for q in prange(used.shape[0]):
-        u0 = 0.0
-        u1 = 0.0
-        u2 = 0.0
-        for e in range(start[q], start[q] + used[q]):
-            c = cols[e]
-            we = w[e]
-            u0 += we * u[c, 0]
-            u1 += we * u[c, 1]
-            u2 += we * u[c, 2]
+        u0, u1, u2 = _row_sum3(start[q], used[q], cols, w, u)
         kq = k[q]
         x0 = kq * (u0 - u_p[q, 0])
         x1 = kq * (u1 - u_p[q, 1])
@@ -137,17 +145,6 @@ def kernel_forces(start, used, cols, w, u, u_p, k, volume, rho_f, gravity, excha
 @njit(parallel=True, cache=True)
 def kernel_gather(start, used, cols, w, field, out):
     """``out`` (n, 3) <- ``W field`` of a cell field (k, 3) (or wider: its first three columns), each grain's sum
-    over its row in the order of :func:`kernel_forces`' gather (scipy's CSR product's, to the bit)."""
+    over its row as :func:`kernel_forces` gathers ``u`` (:func:`_row_sum3`)."""
     for q in prange(used.shape[0]):
-        f0 = 0.0
-        f1 = 0.0
-        f2 = 0.0
-        for e in range(start[q], start[q] + used[q]):
-            c = cols[e]
-            we = w[e]
-            f0 += we * field[c, 0]
-            f1 += we * field[c, 1]
-            f2 += we * field[c, 2]
-        out[q, 0] = f0
-        out[q, 1] = f1
-        out[q, 2] = f2
+        out[q, 0], out[q, 1], out[q, 2] = _row_sum3(start[q], used[q], cols, w, field)
