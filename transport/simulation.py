@@ -37,7 +37,7 @@ hydrostatic head, so buoyancy ``-rho_f V g`` is applied explicitly and only
 once; with ``pressure_force`` the grains also get model A's pressure-gradient force of the dynamic
 pressure, ``-V_p grad p`` at the grain (the kernel mean, as the velocity), from the pressure the fluid
 step ended with. It is not part of the exchange: the fluid's source holds the drag (and lift) only,
-and its ``-alpha grad p`` is the other half of the pressure's force on the mixture.
+and its ``-alpha grad p`` is the rest of the pressure's force on the mixture.
 Lift and torque on a clump are those of its volume-equivalent sphere at its centre, spinning with the
 body (the correlations are for spheres: an approximation, off unless ``lift`` is on).
 """
