@@ -210,6 +210,7 @@ def bed_top(sim, args, label: str) -> None:
             continue
         fx = sim.last_exchange[:, 0]
         seen = fx / k  # the fluid's x velocity each grain sees (the grains at rest)
+        own = f.locate(pos).cell  # each grain's own cell: what its cell holds against what it gathers
         U = f.flow.velocity if hasattr(f, "flow") else f.solver.U
         u = float((U[above, 0] * f.cell_volume[above]).sum() / f.cell_volume[above].sum())
         tau = fx[middle].sum() / ((hi - lo) * w)
@@ -224,8 +225,20 @@ def bed_top(sim, args, label: str) -> None:
               f"{grad:.0f} Pa/m (12 mu U / w²: {12 * mu * u / w ** 2:.0f}), -dp/dx times the bed's height "
               f"{-grad * (top + RADIUS):.3f} Pa; the fluid's mean speed in the bed {u_bed * 1e3:.2f} mm/s; the top row "
               f"sees {seen[row].mean() * 1e3:.2f} mm/s with K {k[row].mean():.4g} kg/s (the second row "
-              f"{seen[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)].mean() * 1e3:.2f} mm/s); model A's "
+              f"{seen[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)].mean() * 1e3:.2f} mm/s), its own "
+              f"cells hold {U[own[row], 0].mean() * 1e3:.2f} mm/s (the second row's "
+              f"{U[own[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)], 0].mean() * 1e3:.2f}); model A's "
               f"pressure-gradient force -V_p dp/dx {-volume * grad * 1e9:.1f} nN a grain (the run leaves it out)")
+    # the fluid's x velocity up one column of cells through the bed's middle (the 3-D model: its inner layers)
+    x = 0.5 * (lo + hi)
+    near = np.abs(centre[:, 0] - centre[np.argmin(np.abs(centre[:, 0] - x)), 0]) < 1e-9
+    if not hasattr(f, "flow"):
+        near &= np.abs(centre[:, 1]) < 0.5e-3
+    alpha = f.flow.alpha if hasattr(f, "flow") else f.solver.alpha
+    order = np.argsort(centre[near, 2])
+    cells = ", ".join(f"{z * 1e3:.2f}: {u * 1e3:.2f} ({a:.2f})" for z, u, a in
+                      zip(centre[near, 2][order], U[near, 0][order], alpha[near][order]))
+    print(f"  the column at x = {centre[near, 0][0] * 1e3:.2f} mm, z [mm]: U_x [mm/s] (alpha): {cells}")
 
 
 def force_patch(sim, args, label: str) -> None:
