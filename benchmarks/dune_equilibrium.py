@@ -8,7 +8,8 @@
 ``--gap-closure brinkman`` runs the gap model with the Brinkman closure (``fluid.gap_closure``), ``--gap-edges
 no_slip`` with the in-plane viscous stress and no-slip floor and ceiling (``fluid.gap_edges``), ``--duration S``
 shortens (or lengthens) the run, ``--volume-spread diffusion`` gives the 3-D run the diffusion kernel
-(``--volume-width-across MM`` its width across the gap), ``--volume-cell-size MM`` its in-plane cells, ``--pressure-force`` model A's ``-V_p grad p`` on the grains
+(``--volume-width-across MM`` its width across the gap), ``--volume-cell-size MM`` its in-plane cells, ``--gap-drag implicit`` the gap model's drag on each cell's own velocity (``fluid.gap_drag``), ``--pressure-force``
+model A's ``-V_p grad p`` on the grains
 (``fluid.pressure_force``). ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
 across the gap, 1 mm in-plane cells) and 25 DEM steps per fluid step (fluid dt 1.25e-4 s, a hundredth
 of the grains' Stokes response time 0.011 s); ``--compare OUT`` prints the two bed-height series side
@@ -99,6 +100,8 @@ def main(argv=None) -> int:
     p.add_argument("--volume-cell-size", type=float, default=None, metavar="MM",
                    help="the 3-D run's in-plane cell size [mm] (default the config's 1 mm; the planar walls' "
                         "spacing no coarser)")
+    p.add_argument("--gap-drag", choices=("explicit", "implicit"), default="explicit",
+                   help="the gap model's drag on the fluid (fluid.gap_drag)")
     p.add_argument("--pressure-force", action="store_true",
                    help="model A's -V_p grad p on the grains (fluid.pressure_force)")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
@@ -130,13 +133,14 @@ def main(argv=None) -> int:
     if args.pressure_force:
         edits.append((r'^viscosity = (.*)$', lambda m: f"viscosity = {m[1]}\npressure_force = true"))
     extra = ([f'gap_closure = "{args.gap_closure}"'] if args.gap_closure != "parabolic" else []) + (
+        [f'gap_drag = "{args.gap_drag}"'] if args.gap_drag != "explicit" else []) + (
         [f'gap_edges = "{args.gap_edges}"'] if args.gap_edges != "free_slip" else [])
     if args.model != "volume" and (args.volume_spread != "gaussian" or args.volume_width_across is not None
                                    or args.volume_cell_size is not None):
         raise SystemExit("--volume-spread, --volume-width-across and --volume-cell-size are for --model volume")
     if extra:
         if args.model != "gap":
-            raise SystemExit("--gap-closure and --gap-edges are for the gap model")
+            raise SystemExit("--gap-closure, --gap-edges and --gap-drag are for the gap model")
         edits.append((r'^model = "gap"$', "\n".join(['model = "gap"'] + extra)))
     if args.duration is not None:
         edits.append((r'^duration = .*$', f'duration = "{args.duration!r} s"'))

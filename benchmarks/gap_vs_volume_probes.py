@@ -25,6 +25,7 @@ patch's or the dense slug's offset from the floor), ``--width-columns N`` (the f
 ``--gap-ubar`` (gap only, a diagnostic: the grains see the cell's gap mean ū instead of the parabolic profile),
 ``--gap-closure brinkman`` (gap only: ``fluid.gap_closure``, the Brinkman profile and friction of the grains' drag),
 ``--gap-edges no_slip`` (gap only: ``fluid.gap_edges``, the in-plane viscous stress with no-slip floor and ceiling),
+``--gap-drag implicit`` (gap only: ``fluid.gap_drag``, the drag on each cell's own velocity),
 ``--volume-spread diffusion`` (3-D only: ``fluid.spread``, default gaussian), ``--volume-width-across MM``
 (3-D diffusion only: ``fluid.kernel_width_across``, the kernel's width across the gap).
 Prints per sample: mean height, the fraction within 1.5 d of the floor, mean grain and fluid velocities.
@@ -56,7 +57,7 @@ def make(args, model: str):
     text = config_text(model, 1.0, args.spread, args.cell_size, args.layers,
                        args.gap_closure if model == "gap" else "parabolic",
                        args.gap_edges if model == "gap" else "free_slip", args.volume_spread,
-                       args.volume_width_across)
+                       args.volume_width_across, gap_drag=args.gap_drag if model == "gap" else "explicit")
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{args.cell_size:g} mm"\n', text, flags=re.M)
     text = re.sub(r'^inlet_velocity = .*\n', f'inlet_velocity = "{args.inflow}"\n', text, flags=re.M)
     text = re.sub(r'^height = "0.01 m"\n', f'height = "{args.height * 1e-3:g} m"\n', text, flags=re.M)
@@ -291,12 +292,14 @@ def main(argv=None):
     ap.add_argument("--gap-ubar", action="store_true")
     ap.add_argument("--gap-closure", choices=("parabolic", "brinkman"), default="parabolic")
     ap.add_argument("--gap-edges", choices=("free_slip", "no_slip"), default="free_slip")
+    ap.add_argument("--gap-drag", choices=("explicit", "implicit"), default="explicit")
     ap.add_argument("--volume-spread", choices=("gaussian", "diffusion"), default="gaussian")
     ap.add_argument("--volume-width-across", type=float, default=None, metavar="MM")
     args = ap.parse_args(argv)
     label = (f"{args.probe} {args.model}" + (f"/{args.spread}" if args.model == "gap" else f" {args.layers} layers")
              + (" (ū)" if args.gap_ubar else "") + (" brinkman" if args.gap_closure == "brinkman" else "")
              + (" no-slip edges" if args.gap_edges == "no_slip" else "")
+             + (" implicit drag" if args.gap_drag == "implicit" else "")
              + (f" {args.volume_spread}" if args.model == "volume" else "")
              + (f" across {args.volume_width_across:g} mm" if args.volume_width_across is not None else "")
              + f", inflow {args.inflow}")

@@ -13,7 +13,8 @@ speed, and the grains that left. Writes ``OUT/settling_compare.png`` and ``OUT/s
 size, ``fluid.gap_closure``, ``fluid.gap_edges``),
 ``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-cell-size 0.5`` [mm] its in-plane cells, ``--volume-spread diffusion`` its kernel,
 ``--volume-width-across 0.3`` [mm] that diffusion kernel's width across the gap (``fluid.kernel_width_across``),
-``--pressure-force`` gives both runs model A's ``-V_p grad p`` (``fluid.pressure_force``). ``--only gap`` (or ``volume``) runs that model alone;
+``--pressure-force`` gives both runs model A's ``-V_p grad p`` (``fluid.pressure_force``), ``--gap-drag implicit``
+the gap run the drag on each cell's own velocity (``fluid.gap_drag``). ``--only gap`` (or ``volume``) runs that model alone;
 the comparison then needs the other folder from an earlier run, else only that model's metrics are printed.
 Also prints, per model, the range of the vertical fluid velocity in the snapshot nearest 0.1 s. Measures,
 does not assert.
@@ -37,7 +38,7 @@ MODELS = ("gap", "volume")
 def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
                 volume_layers: int = 4, gap_closure: str = "parabolic", gap_edges: str = "free_slip",
                 volume_spread: str = "gaussian", volume_width_across: float | None = None,
-                volume_cell_mm: float = 1.0, pressure_force: bool = False) -> str:
+                volume_cell_mm: float = 1.0, pressure_force: bool = False, gap_drag: str = "explicit") -> str:
     text = EXAMPLE.read_text()
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
@@ -54,6 +55,8 @@ def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_
         fluid += f'gap_edges = "{gap_edges}"\n'
     if pressure_force:
         fluid += "pressure_force = true\n"
+    if model == "gap" and gap_drag != "explicit":
+        fluid += f'gap_drag = "{gap_drag}"\n'
     text = re.sub(r'^model = "volume"\n', fluid, text, flags=re.M)
     cell_mm = gap_cell_mm if model == "gap" else volume_cell_mm
     text = re.sub(r'^cell_size = "1 mm"\n', f'cell_size = "{cell_mm:g} mm"\n', text, flags=re.M)
@@ -123,6 +126,8 @@ def main(argv=None):
                     help="the 3-D run's coupling kernel (fluid.spread)")
     ap.add_argument("--volume-width-across", type=float, default=None, metavar="MM",
                     help="the 3-D diffusion kernel's width across the gap [mm] (fluid.kernel_width_across)")
+    ap.add_argument("--gap-drag", choices=("explicit", "implicit"), default="explicit",
+                    help="the gap run's drag on the fluid (fluid.gap_drag)")
     ap.add_argument("--pressure-force", action="store_true",
                     help="both runs with model A's -V_p grad p on the grains (fluid.pressure_force)")
     ap.add_argument("--only", choices=MODELS, default=None, help="run this model alone")
@@ -135,7 +140,8 @@ def main(argv=None):
         path = out / f"{model}.toml"
         path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers,
                                     args.gap_closure, args.gap_edges, args.volume_spread,
-                                    args.volume_width_across, args.volume_cell_size, args.pressure_force))
+                                    args.volume_width_across, args.volume_cell_size, args.pressure_force,
+                                    args.gap_drag))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3

@@ -20,7 +20,7 @@ interface")::
     implicit_drag          -> bool: the fluid takes the drag coefficient implicitly
     set_void_fraction(a)   -> per cell, (0, 1]
     set_particle_force(f)  -> (k, 3) force of the grains on the fluid per cell [N] (explicit)
-    set_grain_drag(loc, K) (explicit models only: the gap model) -> the grains' drag coefficients, spread
+    set_grain_drag(loc, K) (the gap model) -> the grains' drag coefficients, spread
                               like the force, for the Brinkman closure's β = spread(K) / V (nothing
                               to do for the parabolic closure)
     set_drag_exchange(loc, K, u_p, other)   (implicit_drag models only) -> the source
@@ -172,6 +172,10 @@ class DiffusionExchange(_Exchange):
         return KernelLocation(self.own, self.weights)
 
 
+GAP_DRAGS = ("explicit", "implicit")
+"""How the gap model takes the grains' drag (:class:`GapModel`'s ``drag``)."""
+
+
 class GapModel:
     """The gap-averaged flow behind the run's fluid interface (see the module docstring)."""
 
@@ -183,8 +187,16 @@ class GapModel:
         """The flow's profile across the gap, ``"parabolic"`` or ``"brinkman"`` (``GapFlow.closure``)."""
         return self.flow.closure
 
-    def __init__(self, flow, *, kernel_width: float | None = None, kernel: str = "balanced"):
-        """``kernel_width`` [m]: None (each grain's volume and force into its own mid-surface cell, and the
+    def __init__(self, flow, *, kernel_width: float | None = None, kernel: str = "balanced", drag: str = "explicit"):
+        """``drag``: ``"explicit"`` (default: the grains' drag on the fluid is the force ``W^T K (u_p - u_seen)``
+        of the last velocity, a source of the next solve) or ``"implicit"`` (as the volume model takes it: the
+        next solve carries ``K_imp = W^T (K c) / V`` on each cell's own ū, ``c`` the profile's factor at the
+        grain, so that it sees ``c W ū``, and ``W^T K u_p`` explicitly; the grains then get ``K (c W ū - u_p)``
+        of the velocity the step ended with, :meth:`set_drag_exchange`). With the kernel, the explicit form
+        couples each cell to its neighbours' velocities (``W^T K W``, positive off-diagonals) and can drive the
+        flow backward at a bed's top; the implicit one keeps the coupling on each cell's own velocity
+        (docs/gap_model.md, "The gap model's flow through a bed").
+        ``kernel_width`` [m]: None (each grain's volume and force into its own mid-surface cell, and the
         fluid taken from that cell) or the standard deviation of the Gaussian that spreads them over the cells
         near the grain and gathers the gap-averaged velocity back with the same weights, as the volume model
         does (``transport.coupling.exchange.kernel_weights``, distances in 3-D to the cell centres).
@@ -194,6 +206,9 @@ class GapModel:
             raise ValueError(f"kernel_width = {kernel_width!r} must be > 0 [m] (or None: each grain in its cell)")
         if kernel not in KERNELS:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
+        if drag not in GAP_DRAGS:
+            raise ValueError(f"drag = {drag!r} must be one of {GAP_DRAGS}")
+        self.implicit_drag = drag == "implicit"
         self.flow = flow
         m = flow.mesh
         self._tree = cKDTree(m.centre)
@@ -338,7 +353,24 @@ class GapModel:
         self.flow.set_void_fraction(alpha)
 
     def set_particle_force(self, force):
+        """An explicit source only: ``force`` (k, 3) [N] per cell (an implicit drag set before set to zero)."""
         self.flow.set_particle_force(force)
+        if np.any(self.flow.implicit_drag):
+            self.flow.set_implicit_drag(np.zeros(self.n_cells))
+
+    def set_drag_exchange(self, loc: GapLocation, k, u_p, other) -> None:
+        """The fluid's source for grain drag ``K (u_seen - u_p)`` and other exchange forces ``other`` (n, 3) [N],
+        taken implicitly (``drag = "implicit"``): ``K_imp = W^T (K c) / V`` on each cell's own ū into
+        ``GapFlow.set_implicit_drag``, and ``W^T (K u_p - other)`` [N] explicitly, with ``c`` the profile's factor
+        at each grain (``u_seen = c W ū``: ``GapFlow.profile`` of a unit mean; for the Brinkman closure at the
+        λ of the last solve); and β for the Brinkman closure (:meth:`set_grain_drag`). ``k`` (n,) [kg/s],
+        ``u_p`` (n, 3) [m/s]."""
+        k = np.asarray(k, dtype=np.float64)
+        c = self.flow.profile(np.ones((len(k), 3)), loc.y_hat, loc.cell)[:, 0]
+        self.flow.set_particle_force(self.spread(loc, k[:, None] * np.asarray(u_p, dtype=np.float64)
+                                                 - np.asarray(other, dtype=np.float64)))
+        self.flow.set_implicit_drag(self.spread(loc, k * c) / self.cell_volume)
+        self.set_grain_drag(loc, k)
 
     def step(self, dt):
         return self.flow.step(dt)

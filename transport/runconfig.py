@@ -216,7 +216,9 @@ class FluidConfig:
     standard deviation across the gap (None, default: isotropic, the kernel width 1.5 d every way), in
     (0, 1.5 d] of the smallest grain: narrow across the gap, wide in its plane (docs/gap_model.md, "An
     anisotropic 3-D kernel"); ``pressure_force``: model A's pressure-gradient force of the dynamic pressure,
-    ``-V_p grad p``, on the grains beside the buoyancy (default false; docs/physics.md, "Coupling model")."""
+    ``-V_p grad p``, on the grains beside the buoyancy (default false; docs/physics.md, "Coupling model");
+    ``gap_drag``: the gap model's drag on the fluid, ``"explicit"`` (default: a force of the last velocity) or
+    ``"implicit"`` (as the volume model: on each cell's own velocity, ``transport.fluid_models.GapModel``)."""
 
     viscosity: float
     density: float
@@ -229,6 +231,7 @@ class FluidConfig:
     gap_edges: str = "free_slip"
     kernel_width_across: float | None = None
     pressure_force: bool = False
+    gap_drag: str = "explicit"
 
 
 @dataclass(frozen=True)
@@ -412,7 +415,7 @@ def _mesh_section(t: _Table, base: Path) -> MeshGeometry:
 
 def _fluid_section(t: _Table) -> FluidConfig:
     t.allowed = ("viscosity", "density", "inlet_velocity", "rate", "model", "lift", "spread", "gap_closure",
-                 "gap_edges", "kernel_width_across", "pressure_force")
+                 "gap_edges", "kernel_width_across", "pressure_force", "gap_drag")
     mu = t.quantity("viscosity", "viscosity", required=True, lo=0)
     rho = t.quantity("density", "density", required=True, lo=0)
     u = t.quantity("inlet_velocity", "velocity", None, lo=0)
@@ -438,8 +441,12 @@ def _fluid_section(t: _Table) -> FluidConfig:
         raise ValueError(f"{t.key('kernel_width_across')} = {t.raw('kernel_width_across')!r} is for model = "
                          f"'volume' with spread = 'diffusion', not model = {model!r}, spread = {spread!r}")
     pressure_force = t.boolean("pressure_force", False)
+    gap_drag = t.choice("gap_drag", ("explicit", "implicit"), "explicit")
+    if gap_drag != "explicit" and model != "gap":
+        raise ValueError(f"{t.key('gap_drag')} = {gap_drag!r} is for model = 'gap' (the volume model always takes "
+                         "the drag implicitly)")
     t.finish()
-    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges, across, pressure_force)
+    return FluidConfig(mu, rho, u, q, model, lift, spread, closure, edges, across, pressure_force, gap_drag)
 
 
 def _shape_mix(t: _Table, key_shapes, key_fractions, default_shapes, default_fractions):

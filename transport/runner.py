@@ -101,7 +101,7 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
         fluid = GapModel(GapFlow(mesh, mu=cfg.fluid.viscosity, rho=cfg.fluid.density,
                                  bc={"inlet": Velocity(u_edge), **outlets}, closure=cfg.fluid.gap_closure,
                                  edges=cfg.fluid.gap_edges),
-                         kernel_width=width)
+                         kernel_width=width, drag=cfg.fluid.gap_drag)
     injector = Injector(cfg.injection.stages, cfg.particles.density)
     return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,
                       rho_f=cfg.fluid.density, mu_f=cfg.fluid.viscosity, n_sub=cfg.run.dem_steps_per_fluid_step,

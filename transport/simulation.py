@@ -214,7 +214,7 @@ class Simulation:
         if n == 0:
             self.fluid.set_void_fraction(np.ones(k))
             self.fluid.set_particle_force(np.zeros((k, 3)))
-            if not self.fluid.implicit_drag:
+            if getattr(self.fluid, "set_grain_drag", None) is not None:
                 self.fluid.set_grain_drag(None, None)
             self._held = None
             return
@@ -252,7 +252,7 @@ class Simulation:
         if getattr(self.fluid, "kernel_exchange", None) is not None:
             return True
         return (getattr(self.fluid, "cell_exchange", None) is not None and self.fluid.kernel_width is None
-                and self.fluid.closure == "parabolic")
+                and self.fluid.closure == "parabolic" and not self.fluid.implicit_drag)
 
     def apply_fluid_forces(self) -> None:
         """Fluid -> grains, after the fluid step: drag (+ lifts) and buoyancy into the DEM's external forces,

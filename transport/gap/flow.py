@@ -147,7 +147,7 @@ def _sum_by(index: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
 
 
 _STATE_ARRAYS = ("alpha", "_alpha_link", "_alpha_prev", "particle_force", "pressure", "junction_pressure", "_c", "_s",
-                 "q_link", "u_link", "_residual", "velocity", "drag_density", "lam")
+                 "q_link", "u_link", "_residual", "velocity", "drag_density", "lam", "implicit_drag")
 """The arrays that change as the flow runs (the links and the mesh are rebuilt from the same inputs)."""
 
 
@@ -220,6 +220,7 @@ class GapFlow:
         self._has_force = False
         self.drag_density = np.zeros(k)  # β [kg/(m³ s)] for the next solve (Brinkman closure)
         self.lam = np.zeros(k)  # λ of the last solve (Brinkman closure; 0: the parabola)
+        self.implicit_drag = np.zeros(k)  # K_imp [kg/(m³ s)] of the grains' drag taken implicitly (set_implicit_drag)
         self.u_link = np.zeros(self.n_links)
         self.pressure = np.zeros(k)
         self.junction_pressure = np.zeros(self.n_junctions)
@@ -412,7 +413,31 @@ class GapFlow:
             raise ValueError(f"drag density of cell {i} is {float(b[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
         self.drag_density = b.copy()
 
+    def set_implicit_drag(self, k_imp) -> None:
+        """The grains' drag taken implicitly, per cell: ``K_imp`` (k,) [kg/(m³ s)] >= 0 per unit gap volume, so
+        that the particle force on the fluid is ``f_p = S - K_imp ū`` with ``S`` the explicit part of
+        :meth:`set_particle_force`; along each link ``K_imp / α`` joins the friction ``κ φ`` (the link's
+        value interpolated as α is), in the next solve. Zero (the default): the drag is all in ``S``."""
+        k = np.asarray(k_imp, dtype=np.float64)
+        if k.shape != (self.mesh.n_cells,):
+            raise ValueError(f"implicit drag must be ({self.mesh.n_cells},), got {k.shape}")
+        bad = ~(np.isfinite(k) & (k >= 0))
+        if bad.any():
+            i = int(np.nonzero(bad)[0][0])
+            raise ValueError(f"implicit drag of cell {i} is {float(k[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
+        self.implicit_drag = k.copy()
+
     # ------------------------------------------------------------------ helpers
+    def _friction_factor(self):
+        """The links' friction over ``κ``: the closure's φ (None for the parabolic closure), plus
+        ``K_imp / (α κ)`` of :meth:`set_implicit_drag` where one is set (None when neither applies, so the
+        parabolic, explicit solve is the one it always was)."""
+        phi = self._closure_factor()
+        if not np.any(self.implicit_drag):
+            return phi
+        extra = self._link_interp(self.implicit_drag) / (self._alpha_link * self.link_kappa)
+        return (1.0 if phi is None else phi) + extra
+
     def _closure_factor(self):
         """Brinkman closure: set ``lam`` from the drag density and α set for this solve and return the friction
         factor φ along the links (k_links,); None for the parabolic closure."""
@@ -534,7 +559,7 @@ class GapFlow:
         With a particle force the link velocity is ``u = (-∂p/∂n + f_p/α) / κ``.
         """
         alpha_l = self._alpha_link
-        phi = self._closure_factor()
+        phi = self._friction_factor()
         if phi is None:
             c = alpha_l * self.link_g
             s = self.link_bap * self.link_l * self._link_force() / self.link_kappa
@@ -556,6 +581,7 @@ class GapFlow:
             u*_k           =  u^n_k - dt A_k + dt f_k / (ρ α_k)    [+ dt (μ/ρ) ∇²ū^n at k: edges "no_slip"]
             p^{n+1}        <- continuity at cells and junction nodes with
                               u^{n+1}_k = (u*_k - dt/ρ (p_b - p_a)/d_k) / (1 + dt κ_k φ_k / ρ)
+                              (with an implicit drag, φ_k + K_imp,k / (α_k κ_k) in place of φ_k)
                               (φ_k = 1 for the parabolic closure; Brinkman: λ <- β, α first,
                               φ = brinkman_friction_factor(λ) at the links)
                               and the storage A b (α^{n+1} - α^n) / dt
@@ -574,7 +600,7 @@ class GapFlow:
             raise ValueError(f"dt = {dt!r} s exceeds the explicit in-plane viscous limit (edges = 'no_slip'): "
                              f"use dt <= {1.0 / self._visc_rate:.3g} s")
         alpha_l = self._alpha_link
-        phi = self._closure_factor()
+        phi = self._friction_factor()
         kappa = self.link_kappa if phi is None else self.link_kappa * phi
         r = 1.0 / (1.0 + dt * kappa / self.rho)
         u_star = self.u_link - dt * adv + dt * self._link_force() / (self.rho * alpha_l)
