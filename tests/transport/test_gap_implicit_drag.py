@@ -17,7 +17,7 @@ from transport.cli import _geometry
 from transport.runconfig import load_config
 from transport.runner import build_simulation
 
-from test_run_coupling import CONFIG, config
+from test_run_coupling import CONFIG
 
 
 def _config(tmp_path, name, **fluid):
