@@ -10,6 +10,8 @@ couples each cell to its neighbours with positive weights and drives the flow ba
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -20,10 +22,10 @@ from transport.runner import build_simulation
 from test_run_coupling import CONFIG
 
 
-def _config(tmp_path, name, **fluid):
+def _config(tmp_path, name, inlet="0.3 m/s", **fluid):
     text = CONFIG.read_text().replace('walls = "gaussian"\ncorr_length = "2 mm"\n', 'walls = "planar"\n')
     extra = "".join(f'\n{k} = "{v}"' for k, v in fluid.items())
-    text = text.replace('inlet_velocity = "0.3 m/s"', 'inlet_velocity = "0.3 m/s"' + extra)
+    text = text.replace('inlet_velocity = "0.3 m/s"', f'inlet_velocity = "{inlet}"' + extra)
     path = tmp_path / f"{name}.toml"
     path.write_text(text)
     return load_config(path)
@@ -79,3 +81,52 @@ def test_gap_drag_is_validated(tmp_path):
         _config(tmp_path, "b", gap_drag="semi")
     with pytest.raises(ValueError, match="fluid.gap_drag"):
         _config(tmp_path, "c", gap_drag="implicit", model="volume")
+
+
+SLOT = Path(__file__).resolve().parents[2] / "examples" / "settling_slot.toml"
+
+
+def _frozen_bed_column(tmp_path, drag):
+    """benchmarks/gap_vs_volume_probes.py's ``bedtop`` probe, shortened: the smooth 40 x 10 mm slot (2 mm aperture,
+    5 cP, inlet 0.05 m/s, gap cells 1 mm, the kernel spread), a packed bed held at rest (0.6 mm grains 0.62 mm apart,
+    three across the gap) over x 5–35 mm up to 4.95 mm, the coupled flow stepped 0.05 s (steady to 4 %): the
+    cell velocities U_x [m/s] up the column at x = 19.5 mm, bottom first, and the top row's mean drag [N]."""
+    text = SLOT.read_text().replace('walls = "gaussian"\ncorr_length = "2 mm"\n', 'walls = "planar"\n')
+    text = text.replace('cell_size = "2 mm"', 'cell_size = "1 mm"').replace('inlet_velocity = "0.1 m/s"\nmodel = "volume"',
+                                                                      'inlet_velocity = "0.05 m/s"\nmodel = "gap"\n'
+                                                                      f'spread = "gaussian"\ngap_drag = "{drag}"')
+    path = tmp_path / f"bed_{drag}.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    assert cfg.fluid.model == "gap" and cfg.fluid.gap_drag == drag
+    sim = build_simulation(cfg, _geometry(cfg))
+    sim._inject = lambda dt: None
+    s = 0.62e-3
+    xs, zs = 5e-3 + s / 2 + np.arange(48) * s, s / 2 + np.arange(8) * s
+    pos = np.array([[x, y, z] for x in xs for z in zs for y in (-0.65e-3, 0.0, 0.65e-3)])
+    sim.dem.insert_spheres(pos, np.zeros_like(pos), np.zeros_like(pos), np.full(len(pos), 0.3e-3))
+    f = sim.fluid
+    sim.couple()
+    f.flow._alpha_prev = f.flow.alpha.copy()  # the grains appear at once: no displacement surge through the storage
+    for _ in range(500):
+        sim.couple()
+        f.step(1e-4)
+        sim.apply_fluid_forces()
+    c, u = f.flow.mesh.centre, f.flow.velocity
+    col = np.abs(c[:, 0] - 19.5e-3) < 1e-6
+    order = np.argsort(c[col, 2])
+    top = pos[:, 2] > zs[-1] - 1e-9
+    return c[col, 2][order], u[col, 0][order], sim.last_exchange[top, 0].mean()
+
+
+def test_implicit_gap_drag_keeps_the_flow_through_a_bed_forward(tmp_path):
+    # the explicit form's W^T K W couples the bed's top cells to the fast clear flow above them with positive
+    # weights, and drives them backward; the implicit form is local (an M-matrix) and keeps the flow through the
+    # bed forward, rising to the clear flow (docs/gap_model.md, "The gap model's flow through a bed")
+    z, u, drag = _frozen_bed_column(tmp_path, "implicit")
+    assert len(z) == 10 and np.all(u > 0)
+    assert np.all(np.diff(u) > 0)  # monotone from the floor to the clear flow (measured 1.97 ... 4.99 | 17.6 ... 130 mm/s)
+    z0, u0, drag0 = _frozen_bed_column(tmp_path, "explicit")
+    assert np.array_equal(z0, z)
+    assert u0[z < 5e-3].min() < -0.005  # the explicit form's top bed cell runs backward (measured -17 mm/s)
+    assert drag > 1.2 * drag0 > 0  # the top row no longer sheltered by it (measured 553 against 432 nN, whole row)
