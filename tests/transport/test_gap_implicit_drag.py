@@ -128,5 +128,5 @@ def test_implicit_gap_drag_keeps_the_flow_through_a_bed_forward(tmp_path):
     assert np.all(np.diff(u) > 0)  # monotone from the floor to the clear flow (measured 1.97 ... 4.99 | 17.6 ... 130 mm/s)
     z0, u0, drag0 = _frozen_bed_column(tmp_path, "explicit")
     assert np.array_equal(z0, z)
-    assert u0[z < 5e-3].min() < -0.005  # the explicit form's top bed cell runs backward (measured -17 mm/s)
+    assert u0[z < 5e-3].min() < -0.005  # the explicit form's top bed cell runs backward (measured -15.7 mm/s)
     assert drag > 1.2 * drag0 > 0  # the top row no longer sheltered by it (measured 553 against 432 nN, whole row)
