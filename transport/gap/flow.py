@@ -404,28 +404,26 @@ class GapFlow:
         no use for it)."""
         if self.closure != "brinkman":
             raise ValueError(f"set_drag_density is for closure = 'brinkman'; this flow's closure is {self.closure!r}")
-        b = np.asarray(beta, dtype=np.float64)
-        if b.shape != (self.mesh.n_cells,):
-            raise ValueError(f"drag density must be ({self.mesh.n_cells},), got {b.shape}")
-        bad = ~(np.isfinite(b) & (b >= 0))
-        if bad.any():
-            i = int(np.nonzero(bad)[0][0])
-            raise ValueError(f"drag density of cell {i} is {float(b[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
-        self.drag_density = b.copy()
+        self.drag_density = self._drag_per_cell(beta, "drag density")
 
     def set_implicit_drag(self, k_imp) -> None:
         """The grains' drag taken implicitly, per cell: ``K_imp`` (k,) [kg/(m³ s)] >= 0 per unit gap volume, so
         that the particle force on the fluid is ``f_p = S - K_imp ū`` with ``S`` the explicit part of
         :meth:`set_particle_force`; along each link ``K_imp / α`` joins the friction ``κ φ`` (the link's
         value interpolated as α is), in the next solve. Zero (the default): the drag is all in ``S``."""
-        k = np.asarray(k_imp, dtype=np.float64)
-        if k.shape != (self.mesh.n_cells,):
-            raise ValueError(f"implicit drag must be ({self.mesh.n_cells},), got {k.shape}")
-        bad = ~(np.isfinite(k) & (k >= 0))
+        self.implicit_drag = self._drag_per_cell(k_imp, "implicit drag")
+
+    def _drag_per_cell(self, values, what: str) -> np.ndarray:
+        """A copy of ``values`` as a (k,) float64 drag coefficient per unit gap volume [kg/(m³ s)], checked finite
+        and >= 0 (``what`` names it in the error, with the first bad cell)."""
+        v = np.array(values, dtype=np.float64)
+        if v.shape != (self.mesh.n_cells,):
+            raise ValueError(f"{what} must be ({self.mesh.n_cells},), got {v.shape}")
+        bad = ~(np.isfinite(v) & (v >= 0))
         if bad.any():
             i = int(np.nonzero(bad)[0][0])
-            raise ValueError(f"implicit drag of cell {i} is {float(k[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
-        self.implicit_drag = k.copy()
+            raise ValueError(f"{what} of cell {i} is {float(v[i])!r}; it must be finite and >= 0 [kg/(m³ s)]")
+        return v
 
     # ------------------------------------------------------------------ helpers
     def _friction_factor(self):
