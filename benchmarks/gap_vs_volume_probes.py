@@ -229,7 +229,7 @@ def bed_top(sim, args, label: str) -> None:
               f"{seen[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)].mean() * 1e3:.2f} mm/s), its own "
               f"cells hold {U[own[row], 0].mean() * 1e3:.2f} mm/s (the second row's "
               f"{U[own[middle & (np.abs(pos[:, 2] - (top - BED_SPACING)) < 1e-6)], 0].mean() * 1e3:.2f}); model A's "
-              f"pressure-gradient force -V_p dp/dx {-volume * grad * 1e9:.1f} nN a grain (the run leaves it out)")
+              f"pressure-gradient force -V_p dp/dx {-volume * grad * 1e9:.1f} nN a grain (in the run with fluid.pressure_force only)")
     # the fluid's x velocity up one column of cells through the bed's middle (the 3-D model: its inner layers)
     x = 0.5 * (lo + hi)
     near = np.abs(centre[:, 0] - centre[np.argmin(np.abs(centre[:, 0] - x)), 0]) < 1e-9
