@@ -180,7 +180,6 @@ class GapModel:
     """The gap-averaged flow behind the run's fluid interface (see the module docstring)."""
 
     name = "gap"
-    implicit_drag = False
 
     @property
     def closure(self) -> str:
@@ -208,7 +207,7 @@ class GapModel:
             raise ValueError(f"kernel = {kernel!r} must be one of {KERNELS}")
         if drag not in GAP_DRAGS:
             raise ValueError(f"drag = {drag!r} must be one of {GAP_DRAGS}")
-        self.implicit_drag = drag == "implicit"
+        self.implicit_drag = drag == "implicit"  # the run's switch (Simulation.couple), as VolumeModel's True
         self.flow = flow
         m = flow.mesh
         self._tree = cKDTree(m.centre)

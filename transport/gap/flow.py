@@ -661,6 +661,11 @@ class GapFlow:
             raise RuntimeError("no solve yet: call solve_steady() or step() first")
         if kd == _PRESSURE:
             return self.link_value[links].copy()
+        return self._flux_edge_pressure(links)
+
+    def _flux_edge_pressure(self, links) -> np.ndarray:
+        """The edge pressure of half-links ``links`` that their flux implies, ``p_a - (Q - s) / c`` (velocity
+        inlets: the link law ``Q = c (p_a - p_e) + s`` solved for ``p_e``)."""
         p_a = self.pressure[self.link_a[links]]
         return p_a - (self.q_link[links] - self._s[links]) / self._c[links]
 
@@ -671,7 +676,7 @@ class GapFlow:
         not defined, contribute nothing: zero normal gradient, the walls carrying no flow). ``p_e``: interior
         edges the distance-weighted mean of the two cells (as the links interpolate), junction edges the
         junction node's pressure, outlets the prescribed one, velocity inlets the edge pressure their flux
-        implies (:meth:`boundary_pressure`). Then projected onto the cell's plane. Exact for a linear field
+        implies (:meth:`_flux_edge_pressure`, as :meth:`boundary_pressure` reports it). Then projected onto the cell's plane. Exact for a linear field
         on cells whose edges all carry links. Zero before the first solve."""
         m = self.mesh
         k = m.n_cells
@@ -686,7 +691,7 @@ class GapFlow:
         pres = kind == _PRESSURE
         p_e[pres] = self.link_value[pres]
         vel = kind == _VELOCITY
-        p_e[vel] = p[a[vel]] - (self.q_link[vel] - self._s[vel]) / self._c[vel]
+        p_e[vel] = self._flux_edge_pressure(vel)
         g = np.zeros((k, 3))
         np.add.at(g, a, ((p_e - p[a]) * self.link_l)[:, None] * m.face_normal[self.link_face_a])
         b, fb = self.link_b[inner], self.link_face_b[inner]
