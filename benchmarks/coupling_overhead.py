@@ -1,7 +1,7 @@
 """Coupling overhead at 20k grains: the coupling and the fluid against the DEM sub-steps they serve.
 
     python benchmarks/coupling_overhead.py [--n 20000] [--steps 20] [--model gap|volume]
-                                           [--spread cell|gaussian|diffusion] [--sub-steps 10]
+                                           [--spread cell|gaussian|diffusion] [--sub-steps 10|auto]
                                            [--state suspension|bed [--bed-file BED.npz]] [--width-across MM]
 
 ``--spread``: the gap model's ``cell`` (default) or ``gaussian``; the volume model's ``gaussian`` (default)
@@ -16,7 +16,8 @@ costs more; ``--bed-file`` keeps the settled positions and velocities there and 
 file exists, so that runs of two codes time the same bed: the contacts' tangential history starts from zero); the volume model runs on the layered mesh
 (4 layers, 2 mm in-plane). After 5 warm-up fluid steps, times each part of ``Simulation.step`` over
 ``--steps`` fluid steps (``--sub-steps`` DEM steps each, default 10 as in the quick example; the 3-D runs
-of docs/gap_model.md take 25), median per fluid step: ``couple()`` (grains located,
+of docs/gap_model.md take 25; ``auto``: chosen before each fluid step, ``transport.substeps``, as the run
+does with ``dem_steps_per_fluid_step = "auto"``), median per fluid step: ``couple()`` (grains located,
 void fraction and momentum source to the fluid), the fluid step, ``apply_fluid_forces()`` (fluid forces
 to the grains) and ``dem.run`` (the sub-steps). Injection and outlet removal are left out (no inlet
 stream). Prints the coupling overhead = (couple + apply) / DEM and the fluid / DEM ratio. Measures,
@@ -42,10 +43,10 @@ from transport.runner import build_simulation
 EXAMPLE = Path(__file__).resolve().parent.parent / "examples" / "quick_90deg_jrc31.toml"
 
 
-def config(model: str, spread: str, sub_steps: int = 10, width_across: float | None = None):
+def config(model: str, spread: str, sub_steps: int | str = 10, width_across: float | None = None):
     text = EXAMPLE.read_text()
-    text, n = re.subn(r"^dem_steps_per_fluid_step = \d+", f"dem_steps_per_fluid_step = {int(sub_steps)}", text,
-                      flags=re.M)
+    value = '"auto"' if sub_steps == "auto" else str(int(sub_steps))
+    text, n = re.subn(r"^dem_steps_per_fluid_step = \d+", f"dem_steps_per_fluid_step = {value}", text, flags=re.M)
     assert n == 1, "the example's dem_steps_per_fluid_step line has moved"
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r"^jrc = .*\n", "", text, flags=re.M)
@@ -111,12 +112,15 @@ def time_steps(sim, steps: int, *, warmup: int = 5, on_warm=None) -> dict:
     ``couple()``, the fluid step, ``apply_fluid_forces()`` and the DEM's sub-steps of each of the last ``steps``
     (``{"couple": [...], "fluid": ..., "apply": ..., "dem": ...}`` [s]); ``on_warm()`` is called once the warm-up
     steps are done."""
-    parts = {"couple": [], "fluid": [], "apply": [], "dem": []}
+    parts = {"couple": [], "fluid": [], "apply": [], "dem": [], "n_sub": [], "limit": []}
     for k in range(warmup + steps):
         if k == warmup and on_warm is not None:
             on_warm()
         t0 = time.perf_counter()
         sim.couple()
+        if sim.auto:  # as Simulation.step chooses them (its cost counted with couple())
+            sim.last_choice = sim.sub_steps()
+            sim.n_sub = sim.last_choice.n
         t1 = time.perf_counter()
         sim.fluid.step(sim.dt)
         t2 = time.perf_counter()
@@ -128,6 +132,8 @@ def time_steps(sim, steps: int, *, warmup: int = 5, on_warm=None) -> dict:
         if k >= warmup:
             for name, dt in zip(parts, (t1 - t0, t2 - t1, t3 - t2, t4 - t3)):
                 parts[name].append(dt)
+            parts["n_sub"].append(sim.n_sub)
+            parts["limit"].append(sim.last_choice.limit if sim.auto else "fixed")
     return parts
 
 
@@ -137,6 +143,15 @@ def _sweeps(sim) -> str:
     return "" if kernel is None else f", {kernel.n_sweeps} sweeps a smoothing"
 
 
+def _sub_steps(text: str):
+    if text == "auto":
+        return text
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"--sub-steps {text} must be an integer >= 1 or auto")
+    return value
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--n", type=int, default=20000)
@@ -144,7 +159,8 @@ def main(argv=None):
     ap.add_argument("--model", choices=("gap", "volume"), default="gap")
     ap.add_argument("--spread", choices=("cell", "gaussian", "diffusion"), default=None,
                     help="gap: cell (default) or gaussian; volume: gaussian (default) or diffusion")
-    ap.add_argument("--sub-steps", type=int, default=10, help="DEM steps per fluid step (default 10)")
+    ap.add_argument("--sub-steps", type=_sub_steps, default=10,
+                    help="DEM steps per fluid step (default 10), or auto (chosen before each fluid step)")
     ap.add_argument("--state", choices=("suspension", "bed"), default="suspension",
                     help="grains at random (default) or settled into a bed first")
     ap.add_argument("--bed-file", type=Path, default=None,
@@ -163,17 +179,23 @@ def main(argv=None):
     sim.couple()
     (sim.fluid.flow if args.model == "gap" else sim.fluid.solver).solve_steady()
     parts = time_steps(sim, args.steps)
+    n_sub, limits = parts.pop("n_sub"), parts.pop("limit")
     med = {k: statistics.median(v) for k, v in parts.items()}
+    chosen = (f"auto: {min(n_sub)}-{max(n_sub)} DEM steps per fluid step (median {statistics.median(n_sub):g}; "
+              f"bound by {', '.join(sorted(set(limits)))})" if sim.auto else f"{sim.n_sub} DEM steps per fluid step")
     print(f"{sim.dem.n_grains} grains of {2 * RADIUS * 1e3:g} mm ({args.state}), {sim.fluid.n_cells} fluid cells ({args.model}"
-          f", {args.spread}), {sim.n_sub} DEM steps per fluid step; "
-          f"median of {args.steps} fluid steps{_sweeps(sim)}:\n")
+          f", {args.spread}), {chosen}; median of {args.steps} fluid steps{_sweeps(sim)}:\n")
     print("| part | time per fluid step [ms] |")
     print("|---|---|")
     for name, label in (("couple", "couple() (grains -> fluid)"), ("fluid", "fluid step"),
-                        ("apply", "apply_fluid_forces() (fluid -> grains)"), ("dem", f"DEM, {sim.n_sub} sub-steps")):
+                        ("apply", "apply_fluid_forces() (fluid -> grains)"), ("dem", "DEM, the sub-steps" if sim.auto else f"DEM, {sim.n_sub} sub-steps")):
         print(f"| {label} | {med[name] * 1e3:.2f} |")
     print(f"\ncoupling overhead (couple + apply) / DEM = {(med['couple'] + med['apply']) / med['dem']:.1%}; "
           f"fluid / DEM = {med['fluid'] / med['dem']:.1%}")
+    tot = {k: sum(v) for k, v in parts.items()}
+    print(f"over the {args.steps} steps: (couple + apply) / DEM = {(tot['couple'] + tot['apply']) / tot['dem']:.1%}; "
+          f"fluid / DEM = {tot['fluid'] / tot['dem']:.1%}; wall time per DEM step, all four parts = "
+          f"{sum(tot.values()) / sum(n_sub) * 1e6:.0f} us")
 
 
 if __name__ == "__main__":

@@ -10,7 +10,7 @@ no_slip`` with the in-plane viscous stress and no-slip floor and ceiling (``flui
 shortens (or lengthens) the run, ``--volume-spread diffusion`` gives the 3-D run the diffusion kernel
 (``--volume-width-across MM`` its width across the gap), ``--volume-cell-size MM`` its in-plane cells, ``--gap-drag implicit`` the gap model's drag on each cell's own velocity (``fluid.gap_drag``), ``--pressure-force``
 model A's ``-V_p grad p`` on the grains
-(``fluid.pressure_force``). ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
+(``fluid.pressure_force``), ``--sub-steps auto`` (or N) the run's ``dem_steps_per_fluid_step``. ``--model volume`` runs the same case with the 3-D volume-averaged model on the layered mesh (4 prisms
 across the gap, 1 mm in-plane cells) and 25 DEM steps per fluid step (fluid dt 1.25e-4 s, a hundredth
 of the grains' Stokes response time 0.011 s); ``--compare OUT`` prints the two bed-height series side
 by side, their differences and their means over ``--mean-window`` (default 0.9–1.5 s).
@@ -104,6 +104,9 @@ def main(argv=None) -> int:
                    help="the gap model's drag on the fluid (fluid.gap_drag)")
     p.add_argument("--pressure-force", action="store_true",
                    help="model A's -V_p grad p on the grains (fluid.pressure_force)")
+    p.add_argument("--sub-steps", default=None, metavar="N|auto",
+                   help="run.dem_steps_per_fluid_step (default: the config's 10, the 3-D run's 25; auto: chosen as "
+                        "the run goes)")
     p.add_argument("--compare", default=None, help="another run folder of this benchmark to set beside this one")
     p.add_argument("--mean-window", type=float, nargs=2, default=(0.9, 1.5), metavar=("T0", "T1"),
                    help="with --compare: the window [s] of the two mean heights printed (default 0.9 1.5)")
@@ -144,6 +147,9 @@ def main(argv=None) -> int:
         edits.append((r'^model = "gap"$', "\n".join(['model = "gap"'] + extra)))
     if args.duration is not None:
         edits.append((r'^duration = .*$', f'duration = "{args.duration!r} s"'))
+    if args.sub_steps is not None:
+        value = '"auto"' if args.sub_steps == "auto" else str(int(args.sub_steps))
+        edits.append((r"^dem_steps_per_fluid_step = .*$", f"dem_steps_per_fluid_step = {value}"))
     if edits:
         text = Path(args.config).read_text()
         for pattern, new in edits:

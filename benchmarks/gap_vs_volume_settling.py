@@ -14,7 +14,8 @@ size, ``fluid.gap_closure``, ``fluid.gap_edges``),
 ``--volume-layers 8`` the 3-D run's cells across the gap, ``--volume-cell-size 0.5`` [mm] its in-plane cells, ``--volume-spread diffusion`` its kernel,
 ``--volume-width-across 0.3`` [mm] that diffusion kernel's width across the gap (``fluid.kernel_width_across``),
 ``--pressure-force`` gives both runs model A's ``-V_p grad p`` (``fluid.pressure_force``), ``--gap-drag implicit``
-the gap run the drag on each cell's own velocity (``fluid.gap_drag``). ``--only gap`` (or ``volume``) runs that model alone;
+the gap run the drag on each cell's own velocity (``fluid.gap_drag``), ``--sub-steps auto`` (or N) both
+runs' ``run.dem_steps_per_fluid_step``. ``--only gap`` (or ``volume``) runs that model alone;
 the comparison then needs the other folder from an earlier run, else only that model's metrics are printed.
 Also prints, per model, the range of the vertical fluid velocity in the snapshot nearest 0.1 s. Measures,
 does not assert.
@@ -38,8 +39,12 @@ MODELS = ("gap", "volume")
 def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_mm: float = 1.0,
                 volume_layers: int = 4, gap_closure: str = "parabolic", gap_edges: str = "free_slip",
                 volume_spread: str = "gaussian", volume_width_across: float | None = None,
-                volume_cell_mm: float = 1.0, pressure_force: bool = False, gap_drag: str = "explicit") -> str:
+                volume_cell_mm: float = 1.0, pressure_force: bool = False, gap_drag: str = "explicit",
+                sub_steps: str = "10") -> str:
     text = EXAMPLE.read_text()
+    value = '"auto"' if sub_steps == "auto" else str(int(sub_steps))
+    text, n = re.subn(r"^dem_steps_per_fluid_step = \d+\n", f"dem_steps_per_fluid_step = {value}\n", text, flags=re.M)
+    assert n == 1, "the example's dem_steps_per_fluid_step line has moved"
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
     text = re.sub(r'^mesh = "tet"\n', f'mesh = "layered"\nlayers = {volume_layers}\n', text, flags=re.M)
@@ -102,8 +107,14 @@ def vertical_velocity_range(folder: Path, at: float = 0.1) -> tuple[float, float
 
 
 def _snapshot_times(folder: Path) -> list[float]:
-    """Snapshot times: every ``outputs.snapshots`` interval from 0 (the run's trigger)."""
+    """Snapshot times: ``deposition.csv``'s (one row a snapshot, at the step that wrote it), else every
+    ``outputs.snapshots`` interval from 0 (the run's trigger)."""
     import tomllib
+
+    dep = folder / "deposition.csv"
+    if dep.exists():
+        with open(dep) as f:
+            return [float(r["time_s"]) for r in csv.DictReader(f)]
 
     cfg = tomllib.loads((folder / "config.toml").read_text())
     every = float(str(cfg["outputs"]["snapshots"]).split()[0])
@@ -131,6 +142,8 @@ def main(argv=None):
     ap.add_argument("--pressure-force", action="store_true",
                     help="both runs with model A's -V_p grad p on the grains (fluid.pressure_force)")
     ap.add_argument("--only", choices=MODELS, default=None, help="run this model alone")
+    ap.add_argument("--sub-steps", default="10", metavar="N|auto",
+                    help="both runs' dem_steps_per_fluid_step (default 10, the example's; auto: chosen as they go)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -141,7 +154,7 @@ def main(argv=None):
         path.write_text(config_text(model, args.duration, args.gap_spread, args.gap_cell_size, args.volume_layers,
                                     args.gap_closure, args.gap_edges, args.volume_spread,
                                     args.volume_width_across, args.volume_cell_size, args.pressure_force,
-                                    args.gap_drag))
+                                    args.gap_drag, args.sub_steps))
         subprocess.run([sys.executable, "-m", "transport.cli", "run", str(path), "-o", str(out / model), "--force",
                         "--quiet"], check=True)
     d = 0.6e-3

@@ -48,7 +48,8 @@ class DryRun:
     ``particle_steps``: sphere-steps if no grain left the domain (an upper
     bound: the integral of the spheres present over the steps); ``run_time`` [s]
     at ``throughput`` sphere-steps/s (DEM only); ``cell_steps`` (fluid cells x
-    fluid steps) when ``n_cells`` is given; ``inlet_volume_fraction`` of the
+    fluid steps) when ``n_cells`` is given (None with ``dem_steps_per_fluid_step =
+    "auto"``: the run chooses them as it goes); ``inlet_volume_fraction`` of the
     first stage's slurry.
     """
 
@@ -130,7 +131,7 @@ def dry_run(cfg: RunConfig, *, throughput: float = THROUGHPUT, n_cells: int | No
     sphere_seconds = float(np.sum(0.5 * (np.array(s_b[1:]) + np.array(s_b[:-1])) * np.diff(t_b)))
     particle_steps = sphere_seconds / dt
     cell_steps = None
-    if n_cells is not None:
+    if n_cells is not None and cfg.run.dem_steps_per_fluid_step != "auto":  # "auto": chosen as the run goes
         cell_steps = float(n_cells) * math.ceil(n_steps / cfg.run.dem_steps_per_fluid_step)
     phi = check_inlet_loading(cfg.injection.stages[0].loading, rho,
                               max_volume_fraction=cfg.injection.max_inlet_volume_fraction)

@@ -46,6 +46,8 @@ explicitly, once.
 
 from __future__ import annotations
 
+import math
+
 from dataclasses import dataclass
 
 import numba
@@ -371,6 +373,20 @@ class GapModel:
         self.flow.set_implicit_drag(self.spread(loc, k * c) / self.cell_volume)
         self.set_grain_drag(loc, k)
 
+    def courant_rate(self) -> float:
+        """The flow's advective Courant number per second of step [1/s] (``GapFlow.courant_rate``, with no-slip
+        edges the explicit viscous rate where it is larger)."""
+        return self.flow.courant_rate()
+
+    def drag_relaxation_time(self, loc: GapLocation, k, rho_f: float) -> float:
+        """The shortest time [s] in which the explicit drag relaxes a cell's flow to its grains',
+        ``rho_f alpha V / sum K`` over the cells that hold grains (``transport.substeps``; inf: none)."""
+        total = self.spread(loc, np.asarray(k, dtype=np.float64))
+        held = total > 0
+        if not held.any():
+            return math.inf
+        return float(np.min(rho_f * self.flow.alpha[held] * self.cell_volume[held] / total[held]))
+
     def step(self, dt):
         return self.flow.step(dt)
 
@@ -644,6 +660,10 @@ class VolumeModel:
         """An explicit source only: ``force`` (k, 3) [N] per cell (the implicit part set to zero)."""
         self.solver.set_momentum_source(explicit=np.asarray(force) / self.cell_volume[:, None],
                                         implicit=np.zeros(self.n_cells))
+
+    def courant_rate(self) -> float:
+        """The largest cell Courant number per second of step of the current fluxes [1/s] (``FluidSolver.courant``)."""
+        return self.solver.courant(1.0)
 
     def step(self, dt):
         return self.solver.step(dt)

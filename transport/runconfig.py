@@ -138,13 +138,15 @@ def quantities(key, values, dimension, **kw):
 @dataclass(frozen=True)
 class RunControl:
     """``[run]``: simulated time [s], seed, DEM step [s] (None: automatic) and the impact speed [m/s] the
-    automatic step resolves; ``dem_steps_per_fluid_step`` (003: the DEM step is 1/10 of the CFD step)."""
+    automatic step resolves; ``dem_steps_per_fluid_step`` (003: the DEM step is 1/10 of the CFD step), an int
+    or ``"auto"`` (chosen before every fluid step from the Courant number and the drag's relaxation times,
+    ``transport.substeps``)."""
 
     duration: float
     seed: int
     dt: float | None
     max_impact_speed: float
-    dem_steps_per_fluid_step: int
+    dem_steps_per_fluid_step: int | str
 
 
 @dataclass(frozen=True)
@@ -347,7 +349,12 @@ def _run_section(t: _Table) -> RunControl:
     else:
         dt = None
     v = t.quantity("max_impact_speed", "velocity", 1.0, lo=0)
-    k = t.integer("dem_steps_per_fluid_step", 10, lo=1)
+    if t.has("dem_steps_per_fluid_step") and isinstance(t.data["dem_steps_per_fluid_step"], str):
+        k = t.raw("dem_steps_per_fluid_step")
+        if k != "auto":
+            raise ValueError(f"{t.key('dem_steps_per_fluid_step')} = {k!r} must be an integer >= 1 or \"auto\"")
+    else:
+        k = t.integer("dem_steps_per_fluid_step", 10, lo=1)
     t.finish()
     return RunControl(duration, seed, dt, v, k)
 

@@ -103,10 +103,14 @@ def build_simulation(cfg: RunConfig, geo: GeometryArrays) -> Simulation:
                                  edges=cfg.fluid.gap_edges),
                          kernel_width=width, drag=cfg.fluid.gap_drag)
     injector = Injector(cfg.injection.stages, cfg.particles.density)
+    # "auto": no fluid step longer than the shortest output interval, so every output still falls on its own step
+    o = cfg.outputs
+    max_sub = max(1, int(min(o.timeseries, o.snapshots, o.checkpoints) / dt))
     return Simulation(dem, fluid, Domain(walls, layout, inlet), injector, clean_rate=cfg.clean_rate,
                       rho_f=cfg.fluid.density, mu_f=cfg.fluid.viscosity, n_sub=cfg.run.dem_steps_per_fluid_step,
                       rng=np.random.default_rng(cfg.run.seed), inlet_speed=u_in, lift=cfg.fluid.lift,
-                      pressure_force=cfg.fluid.pressure_force)
+                      pressure_force=cfg.fluid.pressure_force,
+                      max_sub=max_sub if cfg.run.dem_steps_per_fluid_step == "auto" else None)
 
 
 def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -> None:
@@ -240,12 +244,11 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
         dep_rows = meta["deposition_rows"]
         for trig, key in ((rows_every, "rows"), (snap_every, "snap"), (ck_every, "ck")):
             trig.next_time = meta["next"][key]
-    n_steps = int(round(end / sim.dt))
     t_wall0, t_sim0 = time.perf_counter(), sim.time
     last_shown = 0.0
-    step = int(round(sim.time / sim.dt))
-    while step < n_steps:
-        sim.step()
+    step = int(meta.get("step", round(sim.time / sim.dt))) if resume else 0
+    while sim.steps_left(end) > 0:
+        sim.step(until=end)
         step += 1
         t = sim.time
         if rows_every.due(t):

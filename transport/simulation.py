@@ -15,6 +15,7 @@ The step order, once (STYLE.md principle 6)::
           explicit (gap):       fluid source <- -spread(loc, K (u_f - u_p) + L)
                                 [gap_closure "brinkman"] fluid β <- spread(loc, K) / V, for its λ
           implicit (volume):    fluid K_imp = W.T K / V, S_exp = W.T (K u_p - L) / V   (seed 004 eqs. 4–5)
+        [n_sub "auto"] n_sub <- transport.substeps: the flow's Courant number, the drag's relaxation times
         fluid.step(n_sub dt)
         apply_fluid_forces():
           exchange <- K (u_f - u_p) + L        (implicit: u_f <- fluid.velocity_at(loc) after the step)
@@ -58,6 +59,7 @@ from .dem.insertion import FaceInserter
 from .injection import Injector
 from .io.atomic import write_atomic
 from .metrics import FractureLayout
+from .substeps import SubSteps, auto_sub_steps
 
 __all__ = ["Every", "Domain", "Simulation"]
 
@@ -131,7 +133,9 @@ class Simulation:
     injector : Injector
     clean_rate : float [m³/s], clean fluid pumped
     rho_f, mu_f : fluid density [kg/m³] and viscosity [Pa s]
-    n_sub : int, DEM steps per fluid step
+    n_sub : int, DEM steps per fluid step, or ``"auto"``: chosen before each fluid step from the flow's Courant
+        number and the drag's relaxation times (``transport.substeps``), at most ``max_sub``
+    max_sub : int, with ``"auto"``: the most DEM steps a fluid step may hold (default: no cap but the run's end)
     rng : numpy Generator (placement of new grains)
     min_void_fraction : float, floor of the cell void fraction passed to the fluid (a bed's ~0.4)
     inlet_speed : float [m/s], the speed of new grains along the inlet normal
@@ -141,12 +145,19 @@ class Simulation:
     """
 
     def __init__(self, dem: DEM, fluid, domain: Domain, injector: Injector, *, clean_rate: float,
-                 rho_f: float, mu_f: float, n_sub: int, rng: np.random.Generator, min_void_fraction: float = 0.35,
-                 inlet_speed: float = 0.0, lift: bool = False, pressure_force: bool = False):
-        if int(n_sub) != n_sub or n_sub < 1:
-            raise ValueError(f"n_sub = {n_sub!r} must be an integer >= 1")
+                 rho_f: float, mu_f: float, n_sub, rng: np.random.Generator, min_void_fraction: float = 0.35,
+                 inlet_speed: float = 0.0, lift: bool = False, pressure_force: bool = False,
+                 max_sub: int | None = None):
+        self.auto = isinstance(n_sub, str) and n_sub == "auto"
+        if not self.auto and (isinstance(n_sub, str) or int(n_sub) != n_sub or n_sub < 1):
+            raise ValueError(f"n_sub = {n_sub!r} must be an integer >= 1 or 'auto'")
+        if max_sub is not None and (int(max_sub) != max_sub or max_sub < 1):
+            raise ValueError(f"max_sub = {max_sub!r} must be an integer >= 1 (or None: no cap)")
         self.dem, self.fluid, self.domain, self.injector = dem, fluid, domain, injector
-        self.clean_rate, self.rho_f, self.mu_f, self.n_sub = float(clean_rate), float(rho_f), float(mu_f), int(n_sub)
+        self.clean_rate, self.rho_f, self.mu_f = float(clean_rate), float(rho_f), float(mu_f)
+        self.n_sub = 1 if self.auto else int(n_sub)  # with "auto": the last fluid step's (sub_steps())
+        self.max_sub = None if max_sub is None else int(max_sub)
+        self.last_choice = None  # with "auto": the last step's transport.substeps.SubSteps
         self.rng = rng
         self.min_void_fraction = float(min_void_fraction)
         self.inlet_speed = float(inlet_speed)
@@ -169,8 +180,36 @@ class Simulation:
 
     @property
     def dt(self) -> float:
-        """The fluid step [s] (``n_sub`` DEM steps)."""
+        """The fluid step [s] (``n_sub`` DEM steps; with ``"auto"``, the last step's)."""
         return self.n_sub * self.dem.dt
+
+    def steps_left(self, end: float) -> int:
+        """Fluid steps (fixed ``n_sub``) or DEM steps (``"auto"``) left before time ``end`` [s]: the run goes on
+        while this is > 0. A fixed step ends on the fluid step nearest ``end``, the chosen ones on the DEM step."""
+        if self.auto:
+            return int(round((end - self.time) / self.dem.dt))
+        return int(round(end / self.dt)) - int(round(self.time / self.dt))
+
+    def sub_steps(self, until: float | None = None) -> SubSteps:
+        """The DEM steps of the coming fluid step with ``"auto"``, from the flow and the drag ``couple()`` has just
+        set (``transport.substeps``): the fluid's Courant number per second, the grains' shortest ``m_p / K_p``
+        and, where the fluid takes the drag explicitly, its cells' shortest ``rho_f alpha V / sum K``; capped by
+        ``max_sub`` and by the DEM steps left before ``until`` [s]."""
+        cap = self.max_sub if self.max_sub is not None else 10**9
+        if until is not None:
+            cap = max(1, min(cap, int(round((until - self.time) / self.dem.dt))))
+        grain_time = fluid_time = math.inf
+        h = self._held
+        if h is not None:
+            k = h["kernel"].k if "kernel" in h else h["k"]
+            mass = self.dem.mass if ("kernel" in h or "force" in h) else self.dem.grains()["mass"]
+            positive = k > 0
+            if positive.any():
+                grain_time = float(np.min(mass[positive] / k[positive]))
+            if not self.fluid.implicit_drag:
+                fluid_time = self.fluid.drag_relaxation_time(h["loc"], k, self.rho_f)
+        return auto_sub_steps(self.dem.dt, courant_rate=self.fluid.courant_rate(), grain_time=grain_time,
+                              fluid_time=fluid_time, cap=cap)
 
     # --------------------------------------------------------------- coupling
 
@@ -378,9 +417,13 @@ class Simulation:
             self._phi.append(clump_shape_factors(t.centres, t.radii, t.volume, [1.0, 0.0, 0.0]).phi)
         return self._templates[key]
 
-    def step(self) -> None:
-        """One fluid step and its DEM sub-steps (see the module docstring)."""
+    def step(self, until: float | None = None) -> None:
+        """One fluid step and its DEM sub-steps (see the module docstring); with ``"auto"`` the sub-steps are
+        chosen after ``couple()`` (:meth:`sub_steps`), and none runs past ``until`` [s]."""
         self.couple()
+        if self.auto:
+            self.last_choice = self.sub_steps(until)
+            self.n_sub = self.last_choice.n
         self.fluid.step(self.dt)
         self.apply_fluid_forces()
         self.dem.run(self.n_sub)
@@ -397,6 +440,9 @@ class Simulation:
                "pending": int(self.pending["diameter"].size)}
         for name in self.domain.outlets:
             out[f"exited_{name}"] = int(self.exited[name])
+        if self.auto:  # the last fluid step's DEM steps, and what bound them (transport.substeps)
+            out["sub_steps"] = int(self.n_sub)
+            out["sub_step_limit"] = "" if self.last_choice is None else self.last_choice.limit
         for name, q in self.fluid.flow_rates().items():
             out[f"flow_{name}_m3s"] = q
         # outlets are at p = 0, and p carries no hydrostatic head: the inlet's mean is the pressure drop
@@ -415,6 +461,7 @@ class Simulation:
         write_atomic(folder / "fluid.pkl", lambda s: pickle.dump(state, s, protocol=pickle.HIGHEST_PROTOCOL))
         meta = {"time": self.time, "exited": self.exited, "templates": [list(k) for k in self._templates],
                 "injector": self.injector.state(), "rng": self.rng.bit_generator.state, "fluid_model": self.fluid.name,
+                "n_sub": self.n_sub,
                 "lift_range": [self.lift_range.n, self.lift_range.saffman, self.lift_range.magnus,
                                self.lift_range.torque]}
         write_atomic(folder / "state.json", lambda s: s.write(json.dumps(meta).encode()))
@@ -437,6 +484,8 @@ class Simulation:
         self.fluid.restore(state["fluid"])
         self.pending = state["pending"]
         self.time = float(meta["time"])
+        if self.auto:  # the last step's choice (the next one is made afresh from the state)
+            self.n_sub = int(meta.get("n_sub", 1))
         self.exited = {k: int(v) for k, v in meta["exited"].items()}
         self._templates, self._phi = {}, []
         for name, diameter in meta["templates"]:

@@ -534,6 +534,13 @@ class GapFlow:
         self.velocity = K.cell_velocity(self._face_flux(), self._face_r, self._cf_start, self._cf_face,
                                         1.0 / (m.area * self.alpha * m.aperture), m.normal)
 
+    def courant_rate(self) -> float:
+        """The step's stability rate of the current flow [1/s]: the advective Courant number per second of step
+        (:meth:`step` refuses a step past 1 / rate), or with ``edges = "no_slip"`` the explicit viscous rate where
+        it is larger."""
+        rate = self._advection()[1]
+        return max(rate, self._visc_rate) if self.edges == "no_slip" else rate
+
     def _advection(self) -> tuple[np.ndarray, float]:
         """(6/5) ū·∇ū along every link [m/s²] (first-order upwind, advective form) and the Courant number per dt."""
         m = self.mesh
