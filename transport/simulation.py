@@ -170,6 +170,7 @@ class Simulation:
         self._held = None  # what couple() hands apply_fluid_forces() within one step
         self._hint = None  # last step's cell of each grain (a hint for locate; any value is safe)
         self._candidates = None  # the volume model's kernel candidate lists (a shortcut; any value is safe)
+        self._slot_pid = None  # the grain id in each DEM slot when the two above were made
         self.lift_range = LiftRange(0, 0, 0, 0)  # lift evaluations outside their correlations' fitted ranges
         self.last_exchange = None  # (n, 3) [N], the fluid force on the grains besides buoyancy, last step
         self.pending = {"diameter": np.zeros(0), "shape": np.zeros(0, np.int64)}
@@ -225,6 +226,7 @@ class Simulation:
         both give the same numbers as the general path, to the bit."""
         d = self.dem
         if self._fused():
+            self._follow_slots()
             n = d.n
             if n == 0:
                 self.fluid.set_void_fraction(np.ones(self.fluid.n_cells))
@@ -282,6 +284,24 @@ class Simulation:
             self.fluid.set_grain_drag(loc, k_drag)
         self._held = {"loc": loc, "k": k_drag, "u_p": u_p, "lift": lift, "torque": torque, "exchange": exchange,
                       "volume": vol}
+
+    def _follow_slots(self) -> None:
+        """Carry the last step's cells and candidate lists to the grains' slots now: the DEM sorts its grains into
+        cell order at each neighbour-list rebuild, and grains leave and enter (only a shortcut: any value is
+        safe, but a slot holding another grain's track is searched afresh)."""
+        pid, last = self.dem.pid, self._slot_pid
+        self._slot_pid = pid.copy()
+        if last is None or (len(last) == len(pid) and np.array_equal(last, pid)):
+            return
+        index = np.full(int(max(last.max(initial=-1), pid.max(initial=-1))) + 1, -1, np.int64)
+        index[last] = np.arange(len(last))
+        slot = index[pid]
+        if self._candidates is not None:
+            self._candidates = self._candidates.permuted(slot)
+        if self._hint is not None:
+            hint = np.asarray(self._hint, dtype=np.int64)
+            self._hint = np.where((slot >= 0) & (slot < len(hint)), hint[np.clip(slot, 0, max(len(hint) - 1, 0))]
+                                  if len(hint) else -1, -1)
 
     def _fused(self) -> bool:
         """The fused path applies: free spheres only, no lift, and the volume model, or the gap model in its own

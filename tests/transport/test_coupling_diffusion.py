@@ -320,3 +320,26 @@ def test_tracked_margin_is_the_distance_to_the_voronoi_boundary():
     assert np.array_equal(brute, own)
     again, _ = grid.nearest_tracked(moved, track)
     assert np.array_equal(again, own)
+
+
+def test_a_permuted_track_follows_its_grains():
+    # the DEM sorts its grains into cell order at each neighbour-list rebuild: NearestTrack.permuted carries
+    # each grain's certified centre to its new slot, so nothing is searched afresh, and new slots (-1) are;
+    # the centres are the brute-force ones either way
+    from transport.coupling.centres import CentreGrid
+
+    rng = np.random.default_rng(5)
+    centres = rng.uniform(0, 10e-3, (400, 3))
+    grid = CentreGrid(centres, 1.2e-3)
+    pos = rng.uniform(0, 10e-3, (1000, 3))
+    own, track = grid.nearest_tracked(pos, None)
+    slot = rng.permutation(1000)
+    slot[:7] = -1  # seven slots now hold new grains
+    x = np.where(slot[:, None] >= 0, pos[np.maximum(slot, 0)], rng.uniform(0, 10e-3, (1000, 3)))
+    again, new = grid.nearest_tracked(x, track.permuted(slot))
+    brute = np.argmin(((x[:, None, :] - centres[None]) ** 2).sum(axis=2), axis=1)
+    assert np.array_equal(again, brute)
+    kept = np.all(new.ref == track.ref[np.maximum(slot, 0)], axis=1)
+    assert kept[slot >= 0].all() and not kept[slot < 0].any()  # the carried slots kept their references
+    unpermuted = grid.nearest_tracked(x, track)[1]  # the same points against the stale slots: most searched
+    assert np.sum(np.all(unpermuted.ref == track.ref, axis=1)) < 50

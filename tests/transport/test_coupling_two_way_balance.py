@@ -235,3 +235,24 @@ def test_balanced_kernel_spreads_a_uniform_suspension_uniformly():
         assert np.array_equal(kernel_balance(mesh.cell_centre, mesh.cell_volume, 1e-3, block=block), a)
     with pytest.raises(ValueError, match="block = 0 must be an integer >= 1"):
         kernel_balance(mesh.cell_centre, mesh.cell_volume, 1e-3, block=0)
+
+
+def test_permuted_candidate_lists_follow_their_grains(mesh):
+    """``KernelCandidates.permuted`` carries each grain's list to its new slot (the DEM's re-sorts): the rows
+    are still the full search's, and only the new slots are listed afresh."""
+    from transport.coupling.exchange import _kernel_csr, kernel_candidates, kernel_grid
+
+    sigma = 1e-3
+    rng = np.random.default_rng(12)
+    g = kernel_grid(mesh.cell_centre, sigma)
+    pos = rng.uniform(-1e-3, 7e-3, (500, 3))
+    c = kernel_candidates(pos, sigma, g, 0.3 * sigma)
+    slot = rng.permutation(500)
+    slot[::50] = -1  # ten new grains
+    x = np.where(slot[:, None] >= 0, pos[np.maximum(slot, 0)], rng.uniform(-1e-3, 7e-3, (500, 3)))
+    moved = kernel_candidates(x, sigma, g, 0.3 * sigma, c.permuted(slot))
+    assert moved.stale == 10
+    for a, b in zip(_kernel_csr(x, g, mesh.cell_volume, sigma, None, None),
+                    _kernel_csr(x, g, mesh.cell_volume, sigma, None, None, moved)):
+        assert np.array_equal(a, b)
+    assert kernel_candidates(x, sigma, g, 0.3 * sigma, c).stale > 400  # unpermuted: nearly all listed afresh

@@ -100,6 +100,18 @@ class NearestTrack:
     margin: np.ndarray
     grid: "CentreGrid"
 
+    def permuted(self, slot) -> "NearestTrack":
+        """The track of grains that moved slots: new slot ``q`` takes old slot ``slot[q]`` (n,) int64, or nothing
+        certified where ``slot[q] < 0`` (a new grain; no hint either)."""
+        slot = np.asarray(slot, dtype=np.int64)
+        keep = (slot >= 0) & (slot < len(self.cell))
+        at = np.where(keep, slot, 0)
+        if len(self.cell) == 0:
+            return NearestTrack(np.zeros((len(slot), 3)), np.full(len(slot), -1, np.int64), np.zeros(len(slot)),
+                                self.grid)
+        return NearestTrack(np.ascontiguousarray(self.ref[at]), np.where(keep, self.cell[at], -1),
+                            np.where(keep, self.margin[at], 0.0), self.grid)
+
 
 HINT_NEIGHBOURS = 8
 """The hinted search's ball about a centre: out to its 8th nearest centre (a time choice only)."""

@@ -198,6 +198,27 @@ class KernelCandidates:
     grid: CentreGrid
     stale: int
 
+    def permuted(self, slot) -> "KernelCandidates":
+        """The lists of grains that moved slots: new slot ``q`` takes old slot ``slot[q]``'s list (n,) int64, or
+        none where ``slot[q] < 0`` (a new grain: listed afresh at the next call), packed as the calls pack them."""
+        slot = np.asarray(slot, dtype=np.int64)
+        keep = (slot >= 0) & (slot < len(self.count))
+        at = np.where(keep, slot, 0)
+        if len(self.count) == 0:
+            keep[:] = False
+        count = np.where(keep, self.count[at] if len(self.count) else 0, 0)
+        ref = np.full((len(slot), 3), np.inf)
+        if keep.any():
+            ref[keep] = self.ref[at[keep]]
+        start = np.zeros(len(slot) + 1, np.int64)
+        np.cumsum(np.maximum(count, 1), out=start[1:])
+        total = int(count.sum())
+        within = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
+        cand = np.zeros(start[-1], np.int64)
+        if total:
+            cand[np.repeat(start[:-1], count) + within] = self.cand[np.repeat(self.start[at], count) + within]
+        return KernelCandidates(ref, start, count, cand, self.skin, self.sigma, self.grid, self.stale)
+
 
 def kernel_candidates(position, sigma: float, grid: CentreGrid, skin: float,
                       previous: KernelCandidates | None = None) -> KernelCandidates:
