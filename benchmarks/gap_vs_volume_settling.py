@@ -43,7 +43,7 @@ def config_text(model: str, duration: float, gap_spread: str = "cell", gap_cell_
                 sub_steps: str = "10") -> str:
     text = EXAMPLE.read_text()
     value = '"auto"' if sub_steps == "auto" else str(int(sub_steps))
-    text, n = re.subn(r"^dem_steps_per_fluid_step = \d+\n", f"dem_steps_per_fluid_step = {value}\n", text, flags=re.M)
+    text, n = re.subn(r"^dem_steps_per_fluid_step = .*\n", f"dem_steps_per_fluid_step = {value}\n", text, flags=re.M)
     assert n == 1, "the example's dem_steps_per_fluid_step line has moved"
     text = re.sub(r'^walls = "gaussian"\n', 'walls = "planar"\n', text, flags=re.M)
     text = re.sub(r'^corr_length = .*\n', "", text, flags=re.M)
@@ -143,7 +143,8 @@ def main(argv=None):
                     help="both runs with model A's -V_p grad p on the grains (fluid.pressure_force)")
     ap.add_argument("--only", choices=MODELS, default=None, help="run this model alone")
     ap.add_argument("--sub-steps", default="10", metavar="N|auto",
-                    help="both runs' dem_steps_per_fluid_step (default 10, the example's; auto: chosen as they go)")
+                    help="both runs' dem_steps_per_fluid_step (default 10, the documented runs'; auto: chosen as they go, "
+                         "the example's)")
     args = ap.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

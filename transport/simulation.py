@@ -59,7 +59,7 @@ from .dem.insertion import FaceInserter
 from .injection import Injector
 from .io.atomic import write_atomic
 from .metrics import FractureLayout
-from .substeps import SubSteps, auto_sub_steps
+from .substeps import GROWTH, SubSteps, auto_sub_steps
 
 __all__ = ["Every", "Domain", "Simulation"]
 
@@ -197,6 +197,7 @@ class Simulation:
         and, where the fluid takes the drag explicitly, its cells' shortest ``rho_f alpha V / sum K``; capped by
         ``max_sub`` and by the DEM steps left before ``until`` [s]."""
         cap = self.max_sub if self.max_sub is not None else 10**9
+        cap = min(cap, GROWTH * self.n_sub)  # at most twice the last step (the run's first: 1 DEM step before it)
         if until is not None:
             cap = max(1, min(cap, int(round((until - self.time) / self.dem.dt))))
         grain_time = fluid_time = math.inf
@@ -298,10 +299,10 @@ class Simulation:
         slot = index[pid]
         if self._candidates is not None:
             self._candidates = self._candidates.permuted(slot)
-        if self._hint is not None:
+        if self._hint is not None and len(self._hint):
             hint = np.asarray(self._hint, dtype=np.int64)
-            self._hint = np.where((slot >= 0) & (slot < len(hint)), hint[np.clip(slot, 0, max(len(hint) - 1, 0))]
-                                  if len(hint) else -1, -1)
+            ok = (slot >= 0) & (slot < len(hint))
+            self._hint = np.where(ok, hint[np.where(ok, slot, 0)], -1)
 
     def _fused(self) -> bool:
         """The fused path applies: free spheres only, no lift, and the volume model, or the gap model in its own

@@ -21,8 +21,8 @@ fluid step from the state the run is in (so a resumed run makes the same choices
   ``dt_f <= FLUID_RELAXATION min_c tau_f``. Where the drag is implicit (the volume model, ``gap_drag =
   "implicit"``) it sets no limit.
 
-``dt_f`` is then rounded down to whole DEM steps, at least 1 and at most ``cap`` (the run's shortest output
-interval, and what is left of the run).
+``dt_f`` is then rounded down to whole DEM steps, at least 1 and at most ``cap`` (``GROWTH`` times the last
+step's, the run's shortest output interval, and what is left of the run: ``Simulation.sub_steps``).
 """
 
 from __future__ import annotations
@@ -30,13 +30,17 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-__all__ = ["COURANT", "RELAXATION", "FLUID_RELAXATION", "SubSteps", "auto_sub_steps"]
+__all__ = ["COURANT", "RELAXATION", "FLUID_RELAXATION", "GROWTH", "SubSteps", "auto_sub_steps"]
 
 COURANT = 0.5
 """The largest Courant number a chosen fluid step may reach [-]."""
 
 RELAXATION = 0.1
 """The chosen fluid step as a fraction of the fastest grain's drag relaxation time ``m_p / K_p``."""
+
+GROWTH = 2
+"""A chosen fluid step holds at most this many times the last one's DEM steps (a flow started from rest, with
+no Courant number yet, is not taken in one step as long as an output interval)."""
 
 FLUID_RELAXATION = 0.5
 """The chosen fluid step as a fraction of the fastest cell's explicit drag relaxation time ``rho_f alpha V / sum K``."""

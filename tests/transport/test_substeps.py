@@ -69,7 +69,7 @@ def test_the_chosen_step_is_the_longest_its_limits_allow(auto_config):
     n, r = 40, 0.3e-3
     pos = random_fill([2e-3, -0.65e-3, 2e-3], [12e-3, 0.65e-3, 8e-3], np.full(n, r), rng=np.random.default_rng(3))
     sim.dem.insert_spheres(pos, np.zeros((n, 3)), np.zeros((n, 3)), np.full(n, r))
-    for _ in range(3):
+    for _ in range(12):  # the steps grow at most 2x a step from 1 (GROWTH): past it after these
         sim.step()
     sim.couple()
     choice = sim.sub_steps()
@@ -82,8 +82,10 @@ def test_the_chosen_step_is_the_longest_its_limits_allow(auto_config):
     assert choice.limit == min(bounds, key=bounds.get)
     assert choice.n * dt <= bounds[choice.limit] < (choice.n + 1) * dt
     assert 1 < choice.n < sim.max_sub
-    # capped by what is left of the run
+    # capped by what is left of the run, and by twice the last step
     assert sim.sub_steps(until=sim.time + 3.4 * dt) == (3, "cap")
+    sim.n_sub = 2
+    assert sim.sub_steps() == (4, "cap")
 
 
 def test_auto_run_ends_on_its_duration_resumes_identically_and_logs_its_steps(auto_config, tmp_path):
@@ -102,3 +104,19 @@ def test_auto_run_ends_on_its_duration_resumes_identically_and_logs_its_steps(au
     assert run(cfg, geo, tmp_path / "cut", progress=False, resume=True) == full
     with open(tmp_path / "cut" / "timeseries.csv") as f:
         assert list(csv.DictReader(f)) == rows
+
+
+def test_the_explicit_drag_relaxation_time_of_the_gap_cells(auto_config):
+    """``rho_f alpha V / sum K`` of the cells that hold grains: two grains in one cell, one in another."""
+    cfg, geo = auto_config
+    f = build_simulation(cfg, geo).fluid
+    centre = f.flow.mesh.centre
+    loc = f.locate(centre[[0, 0, 5]])
+    assert loc.cell.tolist() == [0, 0, 5]
+    alpha = np.full(f.n_cells, 0.8)
+    f.set_void_fraction(alpha)
+    k = np.array([1e-4, 2e-4, 5e-5])
+    rho = 998.2
+    expected = min(rho * 0.8 * f.cell_volume[0] / 3e-4, rho * 0.8 * f.cell_volume[5] / 5e-5)
+    assert f.drag_relaxation_time(loc, k, rho) == pytest.approx(expected, rel=1e-12)
+    assert f.drag_relaxation_time(loc, np.zeros(3), rho) == math.inf
