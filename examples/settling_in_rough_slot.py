@@ -6,8 +6,9 @@ A 40 x 10 x 2 mm slot between mated JRC-31-like Gaussian walls (roughfrac), wate
 fluid entering at 0.1 m/s; for the first 0.05 s 0.6 mm grains are injected at 6 lb/gal, then
 clean fluid only, and the suspension settles while the flow drags it along
 (``examples/settling_slot.toml``, ``fluid.model = "volume"``: the 3-D solver on a tetrahedral
-mesh, grains spread onto it by a Gaussian kernel; the fluid step chosen before each step from the Courant
-number and the grains' drag relaxation, ``run.dem_steps_per_fluid_step = "auto"``). Writes ``settling/`` (a ``transport run``
+mesh, grains spread onto it by a Gaussian kernel; 10 DEM steps a fluid step: ``run.dem_steps_per_fluid_step =
+"auto"`` runs it in a fifth of the time, with the mean grain height 6–13 % higher at 0.1–0.16 s and within 4 %
+from 0.22 s, docs/performance.md). Writes ``settling/`` (a ``transport run``
 folder: ``snapshots/fluid_*.vtu`` cell fields U, p, alpha, wall_shear, vorticity and
 ``snapshots/grains_*.vtu`` — ParaView and pyvista open both —, ``deposition.csv``,
 ``metrics.json``, ``deposition_map.png``) and ``settling/settling.png`` (grains deposited and mean
