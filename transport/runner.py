@@ -118,7 +118,8 @@ def _progress(sim: Simulation, duration: float, t_wall0: float, t_sim0: float) -
     rate = (sim.time - t_sim0) / max(time.perf_counter() - t_wall0, 1e-9)
     eta = max(duration - sim.time, 0.0) / rate if rate > 0 else float("inf")
     bar = "#" * int(30 * done) + "-" * (30 - int(30 * done))
-    sys.stderr.write(f"\r[{bar}] t = {sim.time:.3f}/{duration:g} s  grains {sim.dem.n_grains}  "
+    steps = f"{sim.n_sub} DEM steps/fluid step  " if sim.auto else ""  # the chosen step, as it goes
+    sys.stderr.write(f"\r[{bar}] t = {sim.time:.3f}/{duration:g} s  grains {sim.dem.n_grains}  {steps}"
                      f"ETA {eta / 60:.1f} min ")
     sys.stderr.flush()
 
