@@ -4,17 +4,19 @@ A fluid step of ``n`` DEM steps lasts ``dt_f = n dt_DEM``. Three rates bound it,
 fluid step from the state the run is in (so a resumed run makes the same choices):
 
 - **the flow's Courant number** ``Co = dt_f sum_f |m_f| / (2 rho alpha V)`` (the largest cell's; the gap model's
-  advective one): ``Co <= COURANT = 0.5``, the CFL limit seed 004 keeps "to obtain accurate results on the fluid velocity and
-  pressure field" (its §3, after Mondal et al. 2016; 004 couples every 100 DEM steps, 003 every 10). The fluid
-  solvers still refuse a step past their own limits (``FluidSolver.max_courant``, 5; ``GapFlow``, 1).
+  advective one): ``Co <= COURANT = 0.5``, the CFL limit seed 004 keeps "to obtain accurate results on the
+  fluid velocity and pressure field" (its §3, after Mondal et al. 2016; 004 couples every 100 DEM steps, 003
+  every 10). The fluid solvers still refuse a step past their own limits (``FluidSolver.max_courant``, 5;
+  ``GapFlow``, 1).
 - **the grains' drag relaxation**: the run holds each grain's drag ``K_p (u_f - u_p)`` fixed over the DEM
   sub-steps (``Simulation.apply_fluid_forces``), an explicit step of ``du_p/dt = (u_f - u_p) / tau_p``,
   ``tau_p = m_p / K_p``: stable for ``dt_f < 2 tau_p``, and the held drag lags by ``dt_f / 2``, an error of the
   transient of at most ``dt_f / (2 e tau_p)`` of the terminal velocity (docs/physics.md, "How the drag update
   limits accuracy": 1.84 % modelled, 1.92 % measured at ``dt_f = tau_p / 10``,
   ``test_update_interval_limits_the_transient``). ``dt_f <= RELAXATION min_p tau_p`` keeps it under 2 %.
-  (Stokes' ``tau_p = rho_p d² / (18 mu)`` is 10.6 ms for a 0.6 mm quartz grain in 5 cP; Di Felice's drag at a
-  grain Reynolds number of a few, and its ``alpha^-beta`` in a bed, shorten it.) A terminal velocity carries no
+  (Stokes' ``tau_p = rho_p d² / (18 mu)`` is 10.6 ms for a 0.6 mm quartz grain in 5 cP; Di Felice's drag at the
+  grains' slip, and its ``alpha^-beta`` in a bed, shorten it: 1.3 ms for the 0.4 mm grains of the 20k benchmark,
+  docs/performance.md.) A terminal velocity carries no
   error: there the held drag is exact.
 - **the fluid's drag relaxation, where the fluid takes the drag explicitly** (the gap model's ``gap_drag =
   "explicit"``): ``du/dt = -(u - u_p) / tau_f``, ``tau_f = rho_f alpha V / sum_p K_p`` of each cell;
