@@ -247,7 +247,7 @@ def run(cfg: RunConfig, geo: GeometryArrays, run_dir, *, resume: bool = False, f
             trig.next_time = meta["next"][key]
     t_wall0, t_sim0 = time.perf_counter(), sim.time
     last_shown = 0.0
-    step = int(meta.get("step", round(sim.time / sim.dt))) if resume else 0
+    step = int(meta["step"]) if resume else 0
     while sim.steps_left(end) > 0:
         sim.step(until=end)
         step += 1

@@ -204,7 +204,7 @@ class Simulation:
         h = self._held
         if h is not None:
             k = h["kernel"].k if "kernel" in h else h["k"]
-            mass = self.dem.mass if ("kernel" in h or "force" in h) else self.dem.grains()["mass"]
+            mass = h.get("mass", self.dem.mass)  # the general path's grains (clumps as bodies); else free spheres
             positive = k > 0
             if positive.any():
                 grain_time = float(np.min(mass[positive] / k[positive]))
@@ -284,7 +284,7 @@ class Simulation:
             self.fluid.set_particle_force(self.fluid.spread(loc, -exchange))
             self.fluid.set_grain_drag(loc, k_drag)
         self._held = {"loc": loc, "k": k_drag, "u_p": u_p, "lift": lift, "torque": torque, "exchange": exchange,
-                      "volume": vol}
+                      "volume": vol, "mass": g["mass"]}
 
     def _follow_slots(self) -> None:
         """Carry the last step's cells and candidate lists to the grains' slots now: the DEM sorts its grains into

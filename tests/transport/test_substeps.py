@@ -120,3 +120,22 @@ def test_the_explicit_drag_relaxation_time_of_the_gap_cells(auto_config):
     expected = min(rho * 0.8 * f.cell_volume[0] / 3e-4, rho * 0.8 * f.cell_volume[5] / 5e-5)
     assert f.drag_relaxation_time(loc, k, rho) == pytest.approx(expected, rel=1e-12)
     assert f.drag_relaxation_time(loc, np.zeros(3), rho) == math.inf
+
+
+def test_clumps_bound_the_step_by_their_body_mass(tmp_path):
+    """With clumps the run takes the general path: the grains' bound is ``m / K`` of each grain, a clump's body
+    mass against its volume-equivalent sphere's drag (``DEM.grains``' order, as ``couple()`` builds ``K``)."""
+    text = CONFIG.read_text().replace("dem_steps_per_fluid_step = 10", 'dem_steps_per_fluid_step = "auto"')
+    text = text.replace('shapes = ["S3"]', 'shapes = ["S1", "S3"]\nshape_fractions = [0.5, 0.5]')
+    path = tmp_path / "clumps.toml"
+    path.write_text(text)
+    cfg = load_config(path)
+    sim = build_simulation(cfg, _geometry(cfg))
+    while len(sim.dem.bmass) == 0 or np.sum(sim.dem.body < 0) == 0:
+        sim.step()
+    sim.couple()
+    assert not sim._fused()
+    tau = float(np.min(sim.dem.grains()["mass"] / sim._held["k"]))
+    choice = sim.sub_steps()
+    assert choice.limit == "grains"  # (139 DEM steps here, with one clump in)
+    assert choice.n * sim.dem.dt <= RELAXATION * tau < (choice.n + 1) * sim.dem.dt

@@ -104,13 +104,10 @@ class NearestTrack:
         """The track of grains that moved slots: new slot ``q`` takes old slot ``slot[q]`` (n,) int64, or nothing
         certified where ``slot[q] < 0`` (a new grain; no hint either)."""
         slot = np.asarray(slot, dtype=np.int64)
-        keep = (slot >= 0) & (slot < len(self.cell))
-        at = np.where(keep, slot, 0)
-        if len(self.cell) == 0:
-            return NearestTrack(np.zeros((len(slot), 3)), np.full(len(slot), -1, np.int64), np.zeros(len(slot)),
-                                self.grid)
-        return NearestTrack(np.ascontiguousarray(self.ref[at]), np.where(keep, self.cell[at], -1),
-                            np.where(keep, self.margin[at], 0.0), self.grid)
+        keep = (slot >= 0) & (slot < len(self.cell))  # all False when there was no track
+        ref, cell, margin = np.zeros((len(slot), 3)), np.full(len(slot), -1, np.int64), np.zeros(len(slot))
+        ref[keep], cell[keep], margin[keep] = self.ref[slot[keep]], self.cell[slot[keep]], self.margin[slot[keep]]
+        return NearestTrack(ref, cell, margin, self.grid)
 
 
 HINT_NEIGHBOURS = 8

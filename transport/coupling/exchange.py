@@ -202,14 +202,12 @@ class KernelCandidates:
         """The lists of grains that moved slots: new slot ``q`` takes old slot ``slot[q]``'s list (n,) int64, or
         none where ``slot[q] < 0`` (a new grain: listed afresh at the next call), packed as the calls pack them."""
         slot = np.asarray(slot, dtype=np.int64)
-        keep = (slot >= 0) & (slot < len(self.count))
-        at = np.where(keep, slot, 0)
-        if len(self.count) == 0:
-            keep[:] = False
-        count = np.where(keep, self.count[at] if len(self.count) else 0, 0)
+        keep = (slot >= 0) & (slot < len(self.count))  # all False when there were no lists
+        count = np.zeros(len(slot), np.int64)
+        count[keep] = self.count[slot[keep]]
         ref = np.full((len(slot), 3), np.inf)
-        if keep.any():
-            ref[keep] = self.ref[at[keep]]
+        ref[keep] = self.ref[slot[keep]]
+        at = np.where(keep, slot, 0)
         start = np.zeros(len(slot) + 1, np.int64)
         np.cumsum(np.maximum(count, 1), out=start[1:])
         total = int(count.sum())
